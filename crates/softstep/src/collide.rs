@@ -1,0 +1,97 @@
+//! Collisions with the world box: six inward-facing planes at ±size/2 on each axis.
+//!
+//! The classic demo's approach: after a step, if a particle that was clear of the walls has
+//! crossed one, the step is too long — go back and find the time of contact by binary search
+//! (the world re-integrates the same step from the same start), bounce there, and integrate the
+//! rest of the step. Particles already touching a wall (resting contact) are not searched for;
+//! they, and anything left after the bounded search, are projected back onto the plane and
+//! bounced at the end of the step, so no particle ever ends a step outside the box.
+//!
+//! A bounce reverses the normal velocity and scales it by the restitution e. Friction is a
+//! Coulomb impulse: the tangential velocity shrinks by at most μ·(1 + e)·|vₙ| (the normal impulse
+//! per unit mass times μ), never reversing.
+
+use glam::DVec3;
+
+use crate::model::Environment;
+
+/// Particles closer to a wall than this fraction of the box's largest half-size count as
+/// touching it: they are in contact, not free.
+pub const CONTACT_SLOP: f64 = 1e-9;
+
+/// Half-sizes of the box, or `None` for no walls.
+pub fn half_extent(env: &Environment) -> Option<DVec3> {
+    env.world_box.map(|b| 0.5 * b)
+}
+
+/// How far `x` is outside the box (0 inside), m.
+#[inline]
+pub fn penetration(half: DVec3, x: DVec3) -> f64 {
+    let out = x.abs() - half;
+    out.max_element().max(0.0)
+}
+
+/// Marks the particles that are clear of every wall (farther than the slop): the ones whose
+/// crossing calls for a time-of-contact search. Pinned particles are never free.
+pub fn mark_free(half: DVec3, x: &[DVec3], inv_mass: &[f64], free: &mut [bool]) {
+    let slop = CONTACT_SLOP * half.max_element();
+    for ((f, xi), &w) in free.iter_mut().zip(x).zip(inv_mass) {
+        *f = w > 0.0 && (half - xi.abs()).min_element() > slop;
+    }
+}
+
+/// The deepest penetration among free particles, m (0 when none crossed a wall).
+pub fn deepest_free_penetration(half: DVec3, x: &[DVec3], free: &[bool]) -> f64 {
+    x.iter().zip(free).filter(|(_, &f)| f).map(|(xi, _)| penetration(half, *xi)).fold(0.0, f64::max)
+}
+
+/// Bounces every movable particle that touches or crossed a wall while moving into it, and
+/// projects crossed particles back onto the plane. Returns (contacts resolved, kinetic energy
+/// taken out by restitution and friction in J).
+pub fn resolve_contacts(
+    env: &Environment,
+    half: DVec3,
+    x: &mut [DVec3],
+    v: &mut [DVec3],
+    mass: &[f64],
+    inv_mass: &[f64],
+) -> (u32, f64) {
+    let slop = CONTACT_SLOP * half.max_element();
+    let e = env.restitution;
+    let mut contacts = 0;
+    let mut lost = 0.0;
+    for i in 0..x.len() {
+        if inv_mass[i] == 0.0 {
+            continue;
+        }
+        let before = v[i];
+        for k in 0..3 {
+            let side = x[i][k].signum();
+            if x[i][k].abs() < half[k] - slop {
+                continue;
+            }
+            // On or past the wall at side·half[k]: project, and bounce if moving outward.
+            x[i][k] = side * half[k];
+            let vn = v[i][k] * side; // > 0: moving into the wall
+            if vn > 0.0 {
+                contacts += 1;
+                v[i][k] = -e * v[i][k];
+                if env.friction > 0.0 {
+                    let mut tangent = v[i];
+                    tangent[k] = 0.0;
+                    let speed = tangent.length();
+                    if speed > 0.0 {
+                        let cut = (env.friction * (1.0 + e) * vn).min(speed);
+                        let normal = v[i][k];
+                        v[i] = tangent * (1.0 - cut / speed);
+                        v[i][k] = normal;
+                    }
+                }
+            }
+        }
+        if v[i] != before {
+            lost += 0.5 * mass[i] * (before.length_squared() - v[i].length_squared());
+        }
+    }
+    (contacts, lost)
+}

@@ -1,0 +1,233 @@
+//! Forces: springs, gravity, viscous drag, the user force and the mouse spring — and the particle
+//! world as an ODE, `y = [x, v]`, `x' = v`, `v' = a(x, v) = F(x, v) / m + g`.
+//!
+//! One kernel computes every force. Its `MEASURE` variant also returns, at almost no cost, the
+//! energy terms and powers of the state it evaluated (spring potential, damping and drag power,
+//! external power, worst stretch): the world calls that variant once per step, at the start state,
+//! and the energy audit reads it. The other evaluations (an integrator's later stages) skip it.
+
+use glam::DVec3;
+
+use crate::integrate::{Ode, SecondOrder};
+use crate::model::Model;
+
+/// The mouse spring: pulls selected particles toward a target point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MouseSpring {
+    /// Stiffness ks_mouse, N/m: the force on each attached particle is ks_mouse·(target − x).
+    /// Default 2.0.
+    pub stiffness: f64,
+    /// Where the mouse is, m.
+    pub target: DVec3,
+    /// The attached particles.
+    pub particles: Vec<u32>,
+}
+
+/// Forces the user applies from outside: a push and the mouse spring. They do work on the system,
+/// which the energy audit books as external work.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExternalForces {
+    /// The user force, N, applied to each of `user_particles` (the arrow keys of the classic demo).
+    pub user_force: DVec3,
+    /// Particles the user force acts on.
+    pub user_particles: Vec<u32>,
+    /// The mouse spring, when the mouse is dragging.
+    pub mouse: Option<MouseSpring>,
+}
+
+impl Default for ExternalForces {
+    fn default() -> Self {
+        ExternalForces { user_force: DVec3::ZERO, user_particles: Vec::new(), mouse: None }
+    }
+}
+
+impl ExternalForces {
+    /// True when no external force is acting.
+    pub fn is_idle(&self) -> bool {
+        (self.user_force == DVec3::ZERO || self.user_particles.is_empty())
+            && self.mouse.as_ref().is_none_or(|m| m.particles.is_empty() || m.stiffness == 0.0)
+    }
+
+    /// Drops references to particles that do not exist (after the model shrank).
+    pub fn retain_valid(&mut self, n: usize) {
+        self.user_particles.retain(|&i| (i as usize) < n);
+        if let Some(m) = &mut self.mouse {
+            m.particles.retain(|&i| (i as usize) < n);
+        }
+    }
+}
+
+/// What the measuring kernel learns about the state it evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceTotals {
+    /// Σ ½ ks (|d| − L)², J.
+    pub spring_energy: f64,
+    /// Power taken out by spring dampers, Σ kd ((dv·d)/|d|)², W (≥ 0).
+    pub damping_power: f64,
+    /// Power taken out by drag, Σ drag |v|² over free particles, W (≥ 0).
+    pub drag_power: f64,
+    /// Power put in by the user force and the mouse spring, Σ F·v, W.
+    pub external_power: f64,
+    /// Largest |d| / L over springs with L > 0 (1 = at rest); 0 with no such spring.
+    pub max_stretch: f64,
+    /// The spring with that stretch.
+    pub max_stretch_spring: u32,
+}
+
+/// Computes accelerations `a = F / m + g` (zero for pinned particles) at positions `x` and
+/// velocities `v`. With `MEASURE`, also returns the state's [`ForceTotals`].
+///
+/// No allocation; one pass over particles, one over springs, one over external forces.
+pub fn accelerations<const MEASURE: bool>(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    a: &mut [DVec3],
+) -> ForceTotals {
+    let n = model.len();
+    assert!(x.len() == n && v.len() == n && a.len() == n, "state and model sizes differ");
+    let inv_mass = model.inv_mass();
+    let env = &model.env;
+    let mut totals = ForceTotals::default();
+
+    // Drag on every particle: F = −drag·v (pinned particles have v = 0 and get a = 0 below).
+    for (ai, vi) in a.iter_mut().zip(v) {
+        *ai = -env.drag * *vi;
+    }
+    if MEASURE {
+        totals.drag_power =
+            (0..n).filter(|&i| inv_mass[i] > 0.0).map(|i| env.drag * v[i].length_squared()).sum();
+    }
+
+    spring_forces::<MEASURE>(model, x, v, a, &mut totals);
+
+    // The user force and the mouse spring.
+    if !ext.user_particles.is_empty() && ext.user_force != DVec3::ZERO {
+        for &i in &ext.user_particles {
+            let i = i as usize;
+            if i < n {
+                a[i] += ext.user_force;
+                if MEASURE && inv_mass[i] > 0.0 {
+                    totals.external_power += ext.user_force.dot(v[i]);
+                }
+            }
+        }
+    }
+    if let Some(mouse) = &ext.mouse {
+        for &i in &mouse.particles {
+            let i = i as usize;
+            if i < n {
+                let f = mouse.stiffness * (mouse.target - x[i]);
+                a[i] += f;
+                if MEASURE && inv_mass[i] > 0.0 {
+                    totals.external_power += f.dot(v[i]);
+                }
+            }
+        }
+    }
+
+    // Forces to accelerations; gravity is an acceleration. Pinned particles: inverse mass 0.
+    for (ai, &w) in a.iter_mut().zip(inv_mass) {
+        *ai = if w > 0.0 { *ai * w + env.gravity } else { DVec3::ZERO };
+    }
+    totals
+}
+
+/// Adds every spring's force to `f`. The hot loop of the engine.
+#[inline(always)]
+fn spring_forces<const MEASURE: bool>(
+    model: &Model,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    let n = x.len();
+    let springs = model.springs();
+    let xp = x.as_ptr();
+    let vp = v.as_ptr();
+    let fp = f.as_mut_ptr();
+    for (s, sp) in springs.iter().enumerate() {
+        let (ia, ib) = (sp.a as usize, sp.b as usize);
+        debug_assert!(ia < n && ib < n && ia != ib);
+        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`,
+        // `v`, `f` all have `n = model.len()` entries (asserted by the caller).
+        let (xa, xb, va, vb) = unsafe { (*xp.add(ia), *xp.add(ib), *vp.add(ia), *vp.add(ib)) };
+        let d = xa - xb;
+        let len2 = d.length_squared();
+        if len2 == 0.0 {
+            continue; // coincident ends: the direction is undefined, the spring exerts nothing
+        }
+        let len = len2.sqrt();
+        let inv_len = 1.0 / len;
+        let dv = va - vb;
+        let stretch = len - sp.rest_length;
+        let rate = dv.dot(d) * inv_len; // d|d|/dt
+        let magnitude = sp.stiffness * stretch + sp.damping * rate;
+        let force = d * (magnitude * inv_len);
+        unsafe {
+            *fp.add(ia) -= force;
+            *fp.add(ib) += force;
+        }
+        if MEASURE {
+            totals.spring_energy += 0.5 * sp.stiffness * stretch * stretch;
+            totals.damping_power += sp.damping * rate * rate;
+            if sp.rest_length > 0.0 {
+                let ratio = len / sp.rest_length;
+                if ratio > totals.max_stretch {
+                    totals.max_stretch = ratio;
+                    totals.max_stretch_spring = s as u32;
+                }
+            }
+        }
+    }
+}
+
+/// The particle world seen as an ODE: the integrators' right-hand side. Counts its evaluations.
+pub struct ParticleSystem<'a> {
+    /// Masses, springs, constants.
+    pub model: &'a Model,
+    /// User and mouse forces.
+    pub external: &'a ExternalForces,
+    /// Right-hand-side (force) evaluations made through this system.
+    pub evaluations: u64,
+}
+
+impl<'a> ParticleSystem<'a> {
+    /// Wraps a model and its external forces.
+    pub fn new(model: &'a Model, external: &'a ExternalForces) -> Self {
+        ParticleSystem { model, external, evaluations: 0 }
+    }
+}
+
+impl SecondOrder for ParticleSystem<'_> {
+    fn accel(&mut self, _t: f64, x: &[f64], v: &[f64], a: &mut [f64]) {
+        self.evaluations += 1;
+        accelerations::<false>(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            bytemuck::cast_slice_mut(a),
+        );
+    }
+}
+
+impl Ode for ParticleSystem<'_> {
+    fn dim(&self) -> usize {
+        6 * self.model.len()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        let half = y.len() / 2;
+        let (x, v) = y.split_at(half);
+        let (dx, dv) = dydt.split_at_mut(half);
+        dx.copy_from_slice(v);
+        self.accel(t, x, v, dv);
+    }
+
+    fn second_order(&mut self) -> Option<&mut dyn SecondOrder> {
+        Some(self)
+    }
+}

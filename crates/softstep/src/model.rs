@@ -1,0 +1,218 @@
+//! The model: everything a step reads but does not change — masses, springs and the environment.
+//!
+//! Units are SI throughout: metres, kilograms, seconds, newtons. The engine never changes the model
+//! inside a step; the sandbox edits it between steps (new springs, new stiffness, pins).
+
+use glam::DVec3;
+
+/// A damped spring between particles `a` and `b`.
+///
+/// With `d = x_a − x_b` and `dv = v_a − v_b`, the force on `a` is
+/// `F = −(ks (|d| − L) + kd (dv·d)/|d|) d/|d|` and `b` receives `−F` (Hooke's law plus a dashpot along
+/// the spring; Witkin & Baraff, "Physically Based Modeling", SIGGRAPH course notes, 1997, §C.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Spring {
+    /// Index of the first particle.
+    pub a: u32,
+    /// Index of the second particle (never equal to `a`).
+    pub b: u32,
+    /// Rest length L, m. Default in scene files: the initial distance of its particles.
+    pub rest_length: f64,
+    /// Stiffness ks, N/m. No default: scene files must give it.
+    pub stiffness: f64,
+    /// Damping kd, N·s/m (force per unit rate of stretch). No default.
+    pub damping: f64,
+}
+
+/// The world's constants: gravity, drag, walls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Environment {
+    /// Gravitational acceleration, m/s². Default (the classic demo's): (0, −0.2, 0).
+    pub gravity: DVec3,
+    /// Viscous drag coefficient, N·s/m: every particle feels −drag·v. Default 0.04.
+    pub drag: f64,
+    /// Coefficient of restitution at the walls, in [0, 1]: the normal velocity after a bounce is
+    /// −restitution times the one before. Default 0.8.
+    pub restitution: f64,
+    /// Coulomb friction coefficient at the walls, ≥ 0: the tangential impulse is at most friction
+    /// times the normal impulse. Default 0.
+    pub friction: f64,
+    /// Full size (x, y, z) of the world box centred at the origin, m, or `None` for no walls.
+    /// Default (15, 15, 15).
+    pub world_box: Option<DVec3>,
+}
+
+impl Default for Environment {
+    /// The classic 1999 demo's environment.
+    fn default() -> Self {
+        Environment {
+            gravity: DVec3::new(0.0, -0.2, 0.0),
+            drag: 0.04,
+            restitution: 0.8,
+            friction: 0.0,
+            world_box: Some(DVec3::splat(15.0)),
+        }
+    }
+}
+
+/// Why a model could not be built or edited. Field paths match the scene format.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{path}: {problem}")]
+pub struct ModelError {
+    /// Path of the offending field, as in a scene file: `springs[12].b`.
+    pub path: String,
+    /// What is wrong with it.
+    pub problem: String,
+}
+
+impl ModelError {
+    pub(crate) fn new(path: impl Into<String>, problem: impl Into<String>) -> Self {
+        ModelError { path: path.into(), problem: problem.into() }
+    }
+}
+
+/// Masses, springs and environment. Particles are structure-of-arrays: one `Vec` per attribute.
+///
+/// Invariants (kept by every constructor and editor, relied on by the force kernel):
+/// every spring's ends are distinct, in range particle indices; masses are finite and positive;
+/// a pinned particle has inverse mass 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    mass: Vec<f64>,
+    inv_mass: Vec<f64>,
+    springs: Vec<Spring>,
+    /// The environment; any finite values are accepted by the engine (scene validation is stricter).
+    pub env: Environment,
+}
+
+impl Model {
+    /// An empty model in the given environment.
+    pub fn new(env: Environment) -> Self {
+        Model { mass: Vec::new(), inv_mass: Vec::new(), springs: Vec::new(), env }
+    }
+
+    /// Adds a particle of `mass` kg (pinned: infinite mass, never moves) and returns its index.
+    pub fn add_particle(&mut self, mass: f64, pinned: bool) -> Result<u32, ModelError> {
+        let i = self.mass.len();
+        check_mass(i, mass)?;
+        if i >= u32::MAX as usize {
+            return Err(ModelError::new("particles", "too many particles"));
+        }
+        self.mass.push(mass);
+        self.inv_mass.push(if pinned { 0.0 } else { 1.0 / mass });
+        Ok(i as u32)
+    }
+
+    /// Adds a spring and returns its index. Checks the indices and constants.
+    pub fn add_spring(&mut self, spring: Spring) -> Result<u32, ModelError> {
+        let s = self.springs.len();
+        self.check_spring(s, &spring)?;
+        self.springs.push(spring);
+        Ok(s as u32)
+    }
+
+    fn check_spring(&self, s: usize, sp: &Spring) -> Result<(), ModelError> {
+        let n = self.mass.len() as u32;
+        let at = |f: &str| format!("springs[{s}].{f}");
+        if sp.a >= n {
+            return Err(ModelError::new(
+                at("a"),
+                format!("particle {} does not exist (there are {n})", sp.a),
+            ));
+        }
+        if sp.b >= n {
+            return Err(ModelError::new(
+                at("b"),
+                format!("particle {} does not exist (there are {n})", sp.b),
+            ));
+        }
+        if sp.a == sp.b {
+            return Err(ModelError::new(
+                at("b"),
+                format!("a spring needs two different particles (a = b = {})", sp.a),
+            ));
+        }
+        non_negative(&at("stiffness"), sp.stiffness)?;
+        non_negative(&at("damping"), sp.damping)?;
+        non_negative(&at("rest_length"), sp.rest_length)?;
+        Ok(())
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.mass.len()
+    }
+
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.mass.is_empty()
+    }
+
+    /// Masses, kg (a pinned particle keeps the mass it was given, for the scene file).
+    pub fn mass(&self) -> &[f64] {
+        &self.mass
+    }
+
+    /// Inverse masses, 1/kg; 0 for a pinned particle.
+    pub fn inv_mass(&self) -> &[f64] {
+        &self.inv_mass
+    }
+
+    /// Whether particle `i` is pinned (infinite mass).
+    pub fn is_pinned(&self, i: usize) -> bool {
+        self.inv_mass[i] == 0.0
+    }
+
+    /// Pins or unpins particle `i`.
+    pub fn set_pinned(&mut self, i: usize, pinned: bool) {
+        self.inv_mass[i] = if pinned { 0.0 } else { 1.0 / self.mass[i] };
+    }
+
+    /// Sets the mass of particle `i`, kg (keeps it pinned if it was).
+    pub fn set_mass(&mut self, i: usize, mass: f64) -> Result<(), ModelError> {
+        check_mass(i, mass)?;
+        let pinned = self.is_pinned(i);
+        self.mass[i] = mass;
+        self.set_pinned(i, pinned);
+        Ok(())
+    }
+
+    /// The springs.
+    pub fn springs(&self) -> &[Spring] {
+        &self.springs
+    }
+
+    /// Sets stiffness (N/m) and damping (N·s/m) of every spring, as the classic demo's dialog did.
+    pub fn set_all_springs(&mut self, stiffness: f64, damping: f64) -> Result<(), ModelError> {
+        non_negative("springs[*].stiffness", stiffness)?;
+        non_negative("springs[*].damping", damping)?;
+        for s in &mut self.springs {
+            s.stiffness = stiffness;
+            s.damping = damping;
+        }
+        Ok(())
+    }
+
+    /// Removes spring `s`; the last spring takes its index. (Particles are never removed.)
+    pub fn remove_spring(&mut self, s: usize) {
+        self.springs.swap_remove(s);
+    }
+}
+
+fn check_mass(i: usize, mass: f64) -> Result<(), ModelError> {
+    if !mass.is_finite() || mass <= 0.0 {
+        return Err(ModelError::new(
+            format!("particles[{i}].mass"),
+            format!("must be a finite positive number of kilograms, got {mass}"),
+        ));
+    }
+    Ok(())
+}
+
+fn non_negative(path: &str, x: f64) -> Result<(), ModelError> {
+    if !x.is_finite() || x < 0.0 {
+        return Err(ModelError::new(path, format!("must be a finite number ≥ 0, got {x}")));
+    }
+    Ok(())
+}
