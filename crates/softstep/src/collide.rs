@@ -75,7 +75,7 @@ pub fn resolve_contacts(
             let vn = v[i][k] * side; // > 0: moving into the wall
             if vn > 0.0 {
                 contacts += 1;
-                v[i][k] = -e * v[i][k];
+                v[i][k] *= -e;
                 if env.friction > 0.0 {
                     let mut tangent = v[i];
                     tangent[k] = 0.0;

@@ -16,6 +16,8 @@ pub mod energy;
 pub mod forces;
 pub mod integrate;
 pub mod model;
+pub mod presets;
+pub mod scene;
 pub mod state;
 pub mod world;
 
@@ -23,5 +25,6 @@ pub use energy::{AuditSettings, EnergyAudit, EnergyTerms, Explosion, ExplosionRe
 pub use forces::{ExternalForces, MouseSpring};
 pub use integrate::Method;
 pub use model::{Environment, Model, ModelError, Spring};
+pub use scene::{Scene, SceneError};
 pub use state::State;
 pub use world::{Settings, World};
