@@ -1,0 +1,94 @@
+//! `softstep bench`: spring evaluations per second on a scene (default jello-20 with RK4), the
+//! figure `make bench` compares with the plain C reference `shared/bench/ref_rk4.c`.
+
+use std::process::ExitCode;
+
+use serde::Serialize;
+use softstep::Method;
+
+use crate::error::{CliError, CliResult};
+use crate::load;
+use crate::runner::simulate;
+
+/// Arguments of `softstep bench`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file or preset name.
+    #[arg(long, default_value = "jello-20")]
+    pub scene: String,
+    /// Integrator.
+    #[arg(long, default_value = "rk4")]
+    pub integrator: Method,
+    /// Steps to time (of the scene's max_step).
+    #[arg(long, default_value = "200")]
+    pub steps: u64,
+    /// Worker threads for the force evaluation.
+    #[arg(long, default_value = "1")]
+    pub threads: usize,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The measurement.
+#[derive(Serialize)]
+pub struct Bench {
+    pub scene: String,
+    pub integrator: Method,
+    pub particles: usize,
+    pub springs: usize,
+    pub steps: u64,
+    pub threads: usize,
+    pub seconds: f64,
+    pub force_evaluations: u64,
+    pub spring_evals_per_second: f64,
+    /// Σ of final coordinates and Σ of their squares: compare with ref_rk4's checksum and sumsq.
+    pub checksum: f64,
+    pub sumsq: f64,
+}
+
+/// Runs the command.
+pub fn main(args: Args) -> CliResult {
+    if args.steps == 0 {
+        return Err(CliError::Input("--steps: must be at least 1".into()));
+    }
+    if args.threads != 1 {
+        return Err(CliError::Input(format!(
+            "--threads {}: only 1 is supported by this build",
+            args.threads
+        )));
+    }
+    let loaded = load::scene(&args.scene)?;
+    let mut world = loaded.scene.world(&loaded.origin)?;
+    world.set_method(args.integrator);
+    let h = world.settings().max_step;
+    let outcome = simulate(&mut world, h, h * args.steps as f64, |_| {});
+    let evals = world.stats().force_evaluations;
+    let springs = world.model().springs().len();
+    let x = world.state().x();
+    let b = Bench {
+        scene: loaded.scene.name.clone(),
+        integrator: args.integrator,
+        particles: world.model().len(),
+        springs,
+        steps: world.stats().steps,
+        threads: args.threads,
+        seconds: outcome.wall_seconds,
+        force_evaluations: evals,
+        spring_evals_per_second: springs as f64 * evals as f64 / outcome.wall_seconds,
+        checksum: x.iter().map(|p| p.x + p.y + p.z).sum(),
+        sumsq: x.iter().map(|p| p.length_squared()).sum(),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&b).expect("bench serialises"));
+    } else {
+        println!(
+            "{} {} : {} particles, {} springs, {} steps in {:.4} s: {:.3e} spring evaluations/s (checksum {:.9}, sumsq {:.9})",
+            b.scene, b.integrator, b.particles, b.springs, b.steps, b.seconds, b.spring_evals_per_second, b.checksum, b.sumsq
+        );
+    }
+    if let Some(e) = outcome.explosion {
+        eprintln!("softstep: warning: the benchmark run exploded ({e})");
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,147 @@
+//! `softstep diagnose`: the column's test. If a run explodes, rerun with h/2, h/4, … to see whether
+//! smaller steps fix it; if one does, bisect between the last unstable and the first stable step
+//! for the largest stable one.
+
+use std::process::ExitCode;
+
+use serde::Serialize;
+use softstep::{Method, Scene};
+
+use crate::error::{positive_seconds, CliError, CliResult};
+use crate::load;
+use crate::runner::simulate;
+
+/// How many halvings to try before concluding that smaller steps do not help.
+const HALVINGS: u32 = 8;
+/// Bisection iterations for the largest stable step (resolves it to 2⁻⁸ of the bracket).
+const BISECTIONS: u32 = 8;
+
+/// Arguments of `softstep diagnose`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file or preset name.
+    pub scene: String,
+    /// Integrator to diagnose.
+    #[arg(long)]
+    pub integrator: Method,
+    /// Step size in seconds.
+    #[arg(long, value_parser = positive_seconds)]
+    pub dt: f64,
+    /// Simulated seconds per trial run.
+    #[arg(long, value_parser = positive_seconds)]
+    pub duration: f64,
+    /// Print one JSON report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One trial run.
+#[derive(Serialize, Clone)]
+pub struct Trial {
+    pub dt: f64,
+    pub exploded_at: Option<f64>,
+    pub reason: Option<String>,
+}
+
+/// The verdict.
+#[derive(Serialize)]
+pub struct Diagnosis {
+    pub scene: String,
+    pub integrator: Method,
+    pub dt: f64,
+    pub duration: f64,
+    /// `stable`, `numerical-instability` or `not-fixed-by-smaller-steps`.
+    pub verdict: &'static str,
+    /// The largest step found stable (numerical-instability only), s.
+    pub largest_stable_step: Option<f64>,
+    pub trials: Vec<Trial>,
+}
+
+fn trial(scene: &Scene, origin: &str, method: Method, dt: f64, duration: f64) -> Result<Trial, CliError> {
+    let mut world = scene.world(origin)?;
+    world.set_method(method);
+    let outcome = simulate(&mut world, dt, duration, |_| {});
+    Ok(Trial {
+        dt,
+        exploded_at: outcome.explosion.as_ref().map(|e| e.time),
+        reason: outcome.explosion.map(|e| e.reason.to_string()),
+    })
+}
+
+/// Runs the diagnosis.
+pub fn diagnose(
+    scene: &Scene,
+    origin: &str,
+    method: Method,
+    dt: f64,
+    duration: f64,
+) -> Result<Diagnosis, CliError> {
+    let mut trials = vec![trial(scene, origin, method, dt, duration)?];
+    let mut verdict = "stable";
+    let mut largest = None;
+    if trials[0].exploded_at.is_some() {
+        verdict = "not-fixed-by-smaller-steps";
+        let mut unstable = dt;
+        for k in 1..=HALVINGS {
+            let h = dt / 2f64.powi(k as i32);
+            let t = trial(scene, origin, method, h, duration)?;
+            let exploded = t.exploded_at.is_some();
+            trials.push(t);
+            if !exploded {
+                // Bisect (geometrically) between the stable h and the unstable step above it.
+                let mut stable = h;
+                for _ in 0..BISECTIONS {
+                    let mid = (stable * unstable).sqrt();
+                    let t = trial(scene, origin, method, mid, duration)?;
+                    if t.exploded_at.is_some() {
+                        unstable = mid;
+                    } else {
+                        stable = mid;
+                    }
+                    trials.push(t);
+                }
+                verdict = "numerical-instability";
+                largest = Some(stable);
+                break;
+            }
+            unstable = h;
+        }
+    }
+    Ok(Diagnosis {
+        scene: scene.name.clone(),
+        integrator: method,
+        dt,
+        duration,
+        verdict,
+        largest_stable_step: largest,
+        trials,
+    })
+}
+
+/// Runs the command.
+pub fn main(args: Args) -> CliResult {
+    let loaded = load::scene(&args.scene)?;
+    let d = diagnose(&loaded.scene, &loaded.origin, args.integrator, args.dt, args.duration)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&d).expect("diagnosis serialises"));
+    } else {
+        for t in &d.trials {
+            match (&t.exploded_at, &t.reason) {
+                (Some(at), Some(why)) => println!("dt = {:<12.6e} exploded at t = {at:.3} s: {why}", t.dt),
+                _ => println!("dt = {:<12.6e} stable for {} s", t.dt, d.duration),
+            }
+        }
+        match d.verdict {
+            "stable" => println!("verdict: stable — {} at dt = {} does not explode in {} s", d.integrator, d.dt, d.duration),
+            "numerical-instability" => println!(
+                "verdict: numerical-instability — smaller steps fix it; largest stable step found ≈ {:.6e} s",
+                d.largest_stable_step.unwrap_or(f64::NAN)
+            ),
+            _ => println!(
+                "verdict: not-fixed-by-smaller-steps — still explodes at dt = {:.3e}: look at the scene, not the step",
+                d.dt / 2f64.powi(HALVINGS as i32)
+            ),
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

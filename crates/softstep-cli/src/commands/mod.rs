@@ -1,0 +1,7 @@
+//! One file per command.
+
+pub mod bench;
+pub mod diagnose;
+pub mod import;
+pub mod run;
+pub mod scenes;

@@ -1,0 +1,278 @@
+//! `softstep run`: simulate a scene, report, optionally write the trajectory and final state.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use softstep::{Method, Scene, World};
+
+use crate::error::{positive_seconds, CliError, CliResult};
+use crate::output::AtomicFile;
+use crate::runner::{simulate, Outcome};
+use crate::{hull, load};
+
+/// Arguments of `softstep run`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file or preset name.
+    pub scene: String,
+    /// Integrator (default: the scene's), e.g. euler, midpoint, rk4.
+    #[arg(long)]
+    pub integrator: Option<Method>,
+    /// Step size in seconds (default: the scene's max_step).
+    #[arg(long, value_parser = positive_seconds)]
+    pub dt: Option<f64>,
+    /// Simulated seconds.
+    #[arg(long, default_value = "10", value_parser = positive_seconds)]
+    pub duration: f64,
+    /// Write a CSV trajectory: time, every particle's position and velocity, the energy terms.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: Option<PathBuf>,
+    /// Sample the CSV every S simulated seconds (default: every step).
+    #[arg(long, value_name = "S", value_parser = positive_seconds)]
+    pub every: Option<f64>,
+    /// Write the final state as a scene file.
+    #[arg(long, value_name = "FILE.json")]
+    pub save_final: Option<PathBuf>,
+    /// Print one JSON report on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The `--json` report.
+#[derive(Serialize)]
+pub struct Report {
+    pub scene: String,
+    pub integrator: Method,
+    pub dt: f64,
+    pub duration: f64,
+    pub steps: u64,
+    pub force_evaluations: u64,
+    pub contacts: u64,
+    pub exploded: bool,
+    pub exploded_at: Option<f64>,
+    pub reason: Option<String>,
+    pub energy: EnergyReport,
+    pub max_stretch: f64,
+    pub hull_volume: HullReport,
+    pub wall_seconds: f64,
+    pub state_hash: String,
+}
+
+#[derive(Serialize)]
+pub struct EnergyReport {
+    pub initial: f64,
+    pub r#final: f64,
+    pub max: f64,
+    pub dissipated: f64,
+    pub external_work: f64,
+}
+
+#[derive(Serialize)]
+pub struct HullReport {
+    pub initial: f64,
+    pub r#final: f64,
+}
+
+/// Runs the command.
+pub fn main(args: Args) -> CliResult {
+    let loaded = load::scene(&args.scene)?;
+    let mut world = loaded.scene.world(&loaded.origin)?;
+    if let Some(m) = args.integrator {
+        world.set_method(m);
+    }
+    let dt = args.dt.unwrap_or(world.settings().max_step);
+    let initial_hull = hull::volume(world.state().x());
+
+    let mut csv = args.out.as_deref().map(AtomicFile::create).transpose()?;
+    let mut trajectory = csv.as_mut().map(|f| Trajectory::new(f, &world, args.every));
+    let progress = Progress::new(args.duration);
+    let outcome = simulate(&mut world, dt, args.duration, |w| {
+        if let Some(t) = &mut trajectory {
+            t.sample(w);
+        }
+        progress.tick(w.state().t);
+    });
+    progress.finish();
+    if let Some(t) = trajectory {
+        t.finish()?;
+    }
+    if let Some(f) = csv {
+        f.commit()?;
+    }
+    if let Some(path) = &args.save_final {
+        let scene = Scene::from_world(&loaded.scene.name, loaded.scene.description.clone(), &world);
+        crate::output::write_text(path, &scene.to_json())?;
+    }
+
+    let report = report(&loaded.scene.name, &world, dt, args.duration, initial_hull, &outcome);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+    } else {
+        print_summary(&report);
+    }
+    Ok(if report.exploded { ExitCode::from(3) } else { ExitCode::SUCCESS })
+}
+
+/// The report of a finished run.
+pub fn report(
+    name: &str,
+    world: &World,
+    dt: f64,
+    duration: f64,
+    initial_hull: f64,
+    outcome: &Outcome,
+) -> Report {
+    let audit = world.audit();
+    let stats = world.stats();
+    Report {
+        scene: name.to_string(),
+        integrator: world.method(),
+        dt,
+        duration,
+        steps: stats.steps,
+        force_evaluations: stats.force_evaluations,
+        contacts: stats.contacts,
+        exploded: outcome.explosion.is_some(),
+        exploded_at: outcome.explosion.as_ref().map(|e| e.time),
+        reason: outcome.explosion.as_ref().map(|e| e.reason.to_string()),
+        energy: EnergyReport {
+            initial: audit.initial.total(),
+            r#final: world.energy().total(),
+            max: audit.max_total,
+            dissipated: audit.dissipated(),
+            external_work: audit.external_work,
+        },
+        max_stretch: audit.max_stretch,
+        hull_volume: HullReport { initial: initial_hull, r#final: hull::volume(world.state().x()) },
+        wall_seconds: outcome.wall_seconds,
+        state_hash: format!("{:016x}", world.state().hash_bits()),
+    }
+}
+
+fn print_summary(r: &Report) {
+    println!(
+        "{} with {} at dt = {} s for {} s: {} steps, {} force evaluations",
+        r.scene, r.integrator, r.dt, r.duration, r.steps, r.force_evaluations
+    );
+    match (&r.exploded_at, &r.reason) {
+        (Some(t), Some(why)) => println!("EXPLODED at t = {t:.4} s: {why}"),
+        _ => println!("stable: no explosion"),
+    }
+    println!(
+        "energy: initial {:.6e} J, final {:.6e} J, max {:.6e} J, dissipated {:.6e} J, external work {:.6e} J",
+        r.energy.initial, r.energy.r#final, r.energy.max, r.energy.dissipated, r.energy.external_work
+    );
+    println!(
+        "max stretch {:.4}; hull volume {:.6} -> {:.6} m³; {:.3} s wall; state {}",
+        r.max_stretch, r.hull_volume.initial, r.hull_volume.r#final, r.wall_seconds, r.state_hash
+    );
+}
+
+/// The CSV trajectory writer.
+struct Trajectory<'a> {
+    file: &'a mut AtomicFile,
+    every: Option<f64>,
+    next: f64,
+    error: Option<std::io::Error>,
+}
+
+impl<'a> Trajectory<'a> {
+    fn new(file: &'a mut AtomicFile, world: &World, every: Option<f64>) -> Self {
+        let mut header = String::from("time");
+        for i in 0..world.model().len() {
+            for c in ["x", "y", "z", "vx", "vy", "vz"] {
+                header.push_str(&format!(",{c}{i}"));
+            }
+        }
+        header.push_str(",kinetic,gravity,spring,total,dissipated,external_work\n");
+        let mut t = Trajectory { file, every, next: world.state().t, error: None };
+        t.write(header.as_bytes());
+        t.sample(world);
+        t
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        if self.error.is_none() {
+            if let Err(e) = self.file.writer().write_all(bytes) {
+                self.error = Some(e);
+            }
+        }
+    }
+
+    fn sample(&mut self, world: &World) {
+        let t = world.state().t;
+        if let Some(every) = self.every {
+            if t + 1e-9 * every < self.next {
+                return;
+            }
+            self.next += every * ((t - self.next) / every).floor().max(0.0) + every;
+        }
+        let mut line = format!("{t}");
+        for (x, v) in world.state().x().iter().zip(world.state().v()) {
+            line.push_str(&format!(",{},{},{},{},{},{}", x.x, x.y, x.z, v.x, v.y, v.z));
+        }
+        let e = world.energy();
+        let a = world.audit();
+        line.push_str(&format!(
+            ",{},{},{},{},{},{}\n",
+            e.kinetic,
+            e.gravity,
+            e.spring,
+            e.total(),
+            a.dissipated(),
+            a.external_work
+        ));
+        self.write(line.as_bytes());
+    }
+
+    fn finish(self) -> Result<(), CliError> {
+        match self.error {
+            Some(e) => Err(CliError::Input(format!("cannot write the trajectory: {e}"))),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A progress bar on a terminal, shown once a run has taken a second.
+struct Progress {
+    bar: ProgressBar,
+    started: Instant,
+    duration: f64,
+    terminal: bool,
+}
+
+impl Progress {
+    fn new(duration: f64) -> Self {
+        let bar = ProgressBar::hidden();
+        Progress {
+            bar,
+            started: Instant::now(),
+            duration,
+            terminal: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        }
+    }
+
+    fn tick(&self, t: f64) {
+        if self.bar.is_hidden() {
+            if !self.terminal || self.started.elapsed() < Duration::from_secs(1) {
+                return;
+            }
+            self.bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            self.bar.set_length(1000);
+            self.bar.set_style(
+                ProgressStyle::with_template("{bar:40} {percent:>3}% simulated {msg} [{elapsed} < {eta}]")
+                    .expect("valid template"),
+            );
+        }
+        self.bar.set_position((1000.0 * t / self.duration) as u64);
+        self.bar.set_message(format!("{t:.2} s"));
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
