@@ -68,6 +68,9 @@ pub struct EnergyReport {
     pub r#final: f64,
     pub max: f64,
     pub dissipated: f64,
+    pub dissipated_drag: f64,
+    pub dissipated_damping: f64,
+    pub dissipated_restitution: f64,
     pub external_work: f64,
 }
 
@@ -144,6 +147,9 @@ pub fn report(
             r#final: world.energy().total(),
             max: audit.max_total,
             dissipated: audit.dissipated(),
+            dissipated_drag: audit.dissipated_drag,
+            dissipated_damping: audit.dissipated_damping,
+            dissipated_restitution: audit.dissipated_restitution,
             external_work: audit.external_work,
         },
         max_stretch: audit.max_stretch,
