@@ -1,0 +1,41 @@
+//! The native side of `scripts/bench-web.sh`: the same work the page measures — a preset under a
+//! method, `frames` frames of `steps` steps of `h` — timed per frame.
+//!
+//! `native_bench SCENE METHOD STEPS_PER_FRAME H FRAMES` prints
+//! `{"ms_per_frame_median": …, "ms_per_frame_mean": …, "state_hash": …}`.
+
+use std::time::Instant;
+
+use softstep::{presets, Method};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let get = |i: usize, default: &str| args.get(i).cloned().unwrap_or_else(|| default.to_string());
+    let scene = get(0, "jello-10");
+    let method: Method = get(1, "rk4").parse().expect("a method name");
+    let steps: u32 = get(2, "10").parse().expect("steps per frame");
+    let h: f64 = get(3, "0.001").parse().expect("a step");
+    let frames: usize = get(4, "300").parse().expect("a frame count");
+    let mut world = presets::preset(&scene).expect("a preset").world(&scene).expect("a valid preset");
+    world.set_method(method);
+    let mut times = Vec::with_capacity(frames);
+    for _ in 0..frames {
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            if world.step(h).is_err() {
+                break;
+            }
+        }
+        times.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    let mean = times.iter().sum::<f64>() / frames as f64;
+    times.sort_by(f64::total_cmp);
+    println!(
+        "{}",
+        serde_json::json!({
+            "scene": scene, "method": method.name(), "steps_per_frame": steps, "h": h, "frames": frames,
+            "ms_per_frame_median": times[frames / 2], "ms_per_frame_mean": mean,
+            "state_hash": format!("{:016x}", world.state().hash_bits()),
+        })
+    );
+}

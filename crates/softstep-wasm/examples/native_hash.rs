@@ -1,0 +1,55 @@
+//! The native side of the wasm determinism test: steps a preset or scene file with the engine
+//! directly (no glue) and prints the state hash in the CLI's `state_hash` format.
+//!
+//! `cargo run --release -p softstep-wasm --example native_hash -- SCENE METHOD STEPS H`
+//! prints `{"scene": …, "method": …, "steps": N, "h": H, "state_hash": "0123456789abcdef"}`.
+
+use std::process::ExitCode;
+
+use softstep::{presets, Method, Scene};
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [scene, method, steps, h] = &args[..] else {
+        eprintln!("usage: native_hash SCENE METHOD STEPS H");
+        return ExitCode::from(2);
+    };
+    let loaded = match presets::preset(scene) {
+        Some(s) => Ok(s),
+        None => Scene::load(std::path::Path::new(scene)),
+    };
+    let run = || -> Result<String, String> {
+        let scene_def = loaded.map_err(|e| e.to_string())?;
+        let mut world = scene_def.world(scene).map_err(|e| e.to_string())?;
+        let method: Method = method.parse().map_err(|e: softstep::integrate::UnknownMethod| e.to_string())?;
+        let steps: u64 = steps.parse().map_err(|e| format!("STEPS: {e}"))?;
+        let h: f64 = h.parse().map_err(|e| format!("H: {e}"))?;
+        world.set_method(method);
+        let mut exploded = false;
+        for _ in 0..steps {
+            if world.step(h).is_err() {
+                exploded = true;
+                break;
+            }
+        }
+        Ok(serde_json::json!({
+            "scene": scene,
+            "method": method.name(),
+            "steps": world.stats().steps,
+            "h": h,
+            "exploded": exploded,
+            "state_hash": format!("{:016x}", world.state().hash_bits()),
+        })
+        .to_string())
+    };
+    match run() {
+        Ok(line) => {
+            println!("{line}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("native_hash: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The sandbox's browser tests (web/tests/sandbox.test.mjs, node's test runner): headless Debian
+# Chromium driven by playwright-core against web/dist served on 127.0.0.1. Builds the page first
+# (scripts/build-web.sh) and the native side of the determinism test. Installs Debian's chromium
+# when it is missing. Screenshots go to target/web-tests/.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
+
+if [ ! -x /usr/bin/chromium ]; then
+  echo "test-web: installing Debian's chromium"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq chromium >/dev/null
+fi
+
+if [ "${SKIP_WEB_BUILD:-0}" != 1 ]; then
+  scripts/build-web.sh
+fi
+echo "test-web: building the native side of the determinism test"
+cargo build --release -p softstep-wasm --example native_hash
+export NATIVE_HASH="$root/target/release/examples/native_hash"
+
+mkdir -p target/web-tests
+cd web
+node --test --test-concurrency=1 --test-reporter=spec tests/

@@ -1,0 +1,98 @@
+// The sandbox's parameters: what the user set on top of the scene's own values. They live in the
+// URL (?preset=gona-blow&method=rk4&maxStep=0.005 …) so a link restores the setup.
+import type { Sim } from './index';
+
+export interface Params {
+  preset: string;
+  method?: string;
+  maxStep?: number;
+  timeScale?: number;
+  fixedStep?: boolean;
+  gravity?: [number, number, number];
+  drag?: number;
+  restitution?: number;
+  friction?: number;
+  stiffness?: number;
+  damping?: number;
+  mouseStiffness?: number;
+  userForce?: number;
+  /** Exactly this many steps of the max step per frame (the classic demo's "iterations"); unset or
+   *  0: as many as the frame's simulated time needs. */
+  stepsPerFrame?: number;
+  /** Milliseconds of simulation work a frame may use (default FRAME_BUDGET_MS). */
+  budgetMs?: number;
+  /** Compare mode: the methods run side by side (2 or 3). */
+  compare?: string[];
+}
+
+export const DEFAULT_PRESET = 'box-good';
+/** Newtons the arrow keys push with when the URL does not say. */
+export const DEFAULT_USER_FORCE = 1;
+
+const NUMBER_KEYS = [
+  'maxStep',
+  'timeScale',
+  'drag',
+  'restitution',
+  'friction',
+  'stiffness',
+  'damping',
+  'mouseStiffness',
+  'userForce',
+  'stepsPerFrame',
+  'budgetMs',
+] as const;
+
+/** Reads parameters from a query string; unknown or malformed values are ignored. */
+export function fromQuery(query: string): Params {
+  const q = new URLSearchParams(query);
+  const p: Params = { preset: q.get('preset') || DEFAULT_PRESET };
+  const method = q.get('method');
+  if (method) p.method = method;
+  for (const k of NUMBER_KEYS) {
+    const v = q.get(k);
+    if (v !== null && v !== '' && Number.isFinite(Number(v))) p[k] = Number(v);
+  }
+  const fixed = q.get('fixedStep');
+  if (fixed !== null) p.fixedStep = fixed === '1' || fixed === 'true';
+  const g = q.get('gravity');
+  if (g) {
+    const parts = g.split(',').map(Number);
+    if (parts.length === 3 && parts.every(Number.isFinite)) p.gravity = [parts[0], parts[1], parts[2]];
+  }
+  const compare = q.get('compare');
+  if (compare) p.compare = compare.split(',').filter(Boolean).slice(0, 3);
+  return p;
+}
+
+/** The query string of a parameter set (only what is set). */
+export function toQuery(p: Params): string {
+  const q = new URLSearchParams();
+  q.set('preset', p.preset);
+  if (p.method) q.set('method', p.method);
+  for (const k of NUMBER_KEYS) {
+    const v = p[k];
+    if (v !== undefined) q.set(k, String(v));
+  }
+  if (p.fixedStep !== undefined) q.set('fixedStep', p.fixedStep ? '1' : '0');
+  if (p.gravity) q.set('gravity', p.gravity.join(','));
+  if (p.compare && p.compare.length > 1) q.set('compare', p.compare.join(','));
+  return q.toString();
+}
+
+/** Applies the parameters that are set to a sim (method: the sim's own unless `method` given). */
+export function apply(sim: Sim, p: Params, method?: string): void {
+  const m = method ?? p.method;
+  if (m) sim.setMethod(m);
+  if (p.maxStep !== undefined) sim.setMaxStep(p.maxStep);
+  if (p.timeScale !== undefined) sim.setTimeScale(p.timeScale);
+  if (p.fixedStep !== undefined) sim.setFixedStep(p.fixedStep);
+  if (p.gravity) sim.setGravity(p.gravity[0], p.gravity[1], p.gravity[2]);
+  if (p.drag !== undefined) sim.setDrag(p.drag);
+  if (p.restitution !== undefined) sim.setRestitution(p.restitution);
+  if (p.friction !== undefined) sim.setFriction(p.friction);
+  if (p.stiffness !== undefined || p.damping !== undefined) {
+    sim.setAllSprings(p.stiffness ?? sim.springStiffness(), p.damping ?? sim.springDamping());
+  }
+  if (p.mouseStiffness !== undefined) sim.setMouseStiffness(p.mouseStiffness);
+}

@@ -1,0 +1,258 @@
+// three.js rendering: the world box and floor, particles as points, springs as lines coloured by
+// strain (red: tension, blue: compression), compare-mode ghosts, and an orbit camera.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { positions, segments, strain, type Sim } from '../engine';
+
+export const BACKGROUND = 0x14161a;
+
+const springVertex = /* glsl */ `
+  attribute float strain;
+  varying float vStrain;
+  void main() {
+    vStrain = strain;
+    gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+  }
+`;
+const springFragment = /* glsl */ `
+  uniform vec3 tint;
+  uniform float useTint;
+  uniform float opacity;
+  uniform float gain;
+  varying float vStrain;
+  void main() {
+    float s = clamp(vStrain * gain, -1.0, 1.0);
+    vec3 rest = vec3(0.80, 0.82, 0.85);
+    vec3 tension = vec3(1.0, 0.25, 0.2);
+    vec3 compression = vec3(0.25, 0.5, 1.0);
+    vec3 c = s > 0.0 ? mix(rest, tension, s) : mix(rest, compression, -s);
+    c = mix(c, tint * (0.75 + 0.25 * abs(s)), useTint);
+    gl_FragColor = vec4(c, opacity);
+  }
+`;
+
+/** One sim's drawing: its points and springs. */
+class Body {
+  readonly points: THREE.Points;
+  readonly lines: THREE.LineSegments;
+  private pointPos = new Float32Array(0);
+  private pointColor = new Float32Array(0);
+  private linePos = new Float32Array(0);
+  private lineStrain = new Float32Array(0);
+  private version = -1;
+  private pinned: Uint8Array = new Uint8Array(0);
+
+  constructor(
+    scene: THREE.Scene,
+    readonly tint: THREE.Color | null,
+  ) {
+    const pointMat = new THREE.PointsMaterial({
+      size: 7,
+      sizeAttenuation: false,
+      vertexColors: true,
+      transparent: tint !== null,
+      opacity: tint ? 0.8 : 1,
+    });
+    this.points = new THREE.Points(new THREE.BufferGeometry(), pointMat);
+    this.points.frustumCulled = false;
+    const lineMat = new THREE.ShaderMaterial({
+      vertexShader: springVertex,
+      fragmentShader: springFragment,
+      uniforms: {
+        tint: { value: tint ?? new THREE.Color(1, 1, 1) },
+        useTint: { value: tint ? 0.85 : 0 },
+        opacity: { value: tint ? 0.7 : 1 },
+        gain: { value: 5 },
+      },
+      transparent: tint !== null,
+      depthWrite: tint === null,
+    });
+    this.lines = new THREE.LineSegments(new THREE.BufferGeometry(), lineMat);
+    this.lines.frustumCulled = false;
+    scene.add(this.lines, this.points);
+  }
+
+  dispose(scene: THREE.Scene): void {
+    scene.remove(this.points, this.lines);
+    this.points.geometry.dispose();
+    this.lines.geometry.dispose();
+    (this.points.material as THREE.Material).dispose();
+    (this.lines.material as THREE.Material).dispose();
+  }
+
+  update(sim: Sim, selection: number[]): void {
+    const n = sim.particleCount();
+    const m = sim.springCount();
+    if (sim.topologyVersion() !== this.version || this.pointPos.length !== 3 * n || this.linePos.length !== 6 * m) {
+      this.version = sim.topologyVersion();
+      this.pointPos = new Float32Array(3 * n);
+      this.pointColor = new Float32Array(3 * n);
+      this.linePos = new Float32Array(6 * m);
+      this.lineStrain = new Float32Array(2 * m);
+      this.pinned = sim.pinnedMask();
+      const pg = this.points.geometry;
+      pg.setAttribute('position', new THREE.BufferAttribute(this.pointPos, 3).setUsage(THREE.DynamicDrawUsage));
+      pg.setAttribute('color', new THREE.BufferAttribute(this.pointColor, 3).setUsage(THREE.DynamicDrawUsage));
+      const lg = this.lines.geometry;
+      lg.setAttribute('position', new THREE.BufferAttribute(this.linePos, 3).setUsage(THREE.DynamicDrawUsage));
+      lg.setAttribute('strain', new THREE.BufferAttribute(this.lineStrain, 1).setUsage(THREE.DynamicDrawUsage));
+    }
+    // Zero-copy read of the engine's f64 positions; TypedArray.set converts to f32 for WebGL.
+    this.pointPos.set(positions(sim));
+    sim.updateSpringBuffers();
+    this.linePos.set(segments(sim));
+    this.lineStrain.set(strain(sim));
+    const base = this.tint ?? new THREE.Color(0.95, 0.95, 0.95);
+    for (let i = 0; i < n; i++) {
+      let c = base;
+      if (this.pinned[i]) c = PINNED;
+      this.pointColor[3 * i] = c.r;
+      this.pointColor[3 * i + 1] = c.g;
+      this.pointColor[3 * i + 2] = c.b;
+    }
+    selection.forEach((i, k) => {
+      if (i < n) {
+        const c = k === 0 ? SELECTED : SELECTED_2;
+        this.pointColor.set([c.r, c.g, c.b], 3 * i);
+      }
+    });
+    this.points.geometry.attributes.position.needsUpdate = true;
+    this.points.geometry.attributes.color.needsUpdate = true;
+    this.lines.geometry.attributes.position.needsUpdate = true;
+    this.lines.geometry.attributes.strain.needsUpdate = true;
+  }
+}
+
+const PINNED = new THREE.Color(0.6, 0.6, 0.6);
+const SELECTED = new THREE.Color(1.0, 0.85, 0.1);
+const SELECTED_2 = new THREE.Color(0.2, 1.0, 0.4);
+
+export class View {
+  readonly renderer: THREE.WebGLRenderer;
+  readonly camera: THREE.PerspectiveCamera;
+  readonly controls: OrbitControls;
+  readonly scene = new THREE.Scene();
+  private bodies: Body[] = [];
+  private world = new THREE.Group();
+  private boxKey = '';
+
+  constructor(readonly canvas: HTMLCanvasElement) {
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.scene.background = new THREE.Color(BACKGROUND);
+    this.camera = new THREE.PerspectiveCamera(45, 1, 0.01, 1000);
+    this.camera.position.set(8, 6, 14);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.enableDamping = false;
+    this.scene.add(this.world);
+    this.resize();
+    window.addEventListener('resize', () => this.resize());
+  }
+
+  resize(): void {
+    const w = this.canvas.clientWidth || 800;
+    const h = this.canvas.clientHeight || 600;
+    this.renderer.setSize(w, h, false);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+  }
+
+  /** Sets how many bodies are drawn: one in normal mode, one tinted ghost per run in compare mode. */
+  setBodies(tints: (string | null)[]): void {
+    for (const b of this.bodies) b.dispose(this.scene);
+    this.bodies = tints.map((t) => new Body(this.scene, t ? new THREE.Color(t) : null));
+  }
+
+  /** Draws the world box (wireframe) and its floor; frames the camera on a new box. */
+  setWorldBox(boxLike: ArrayLike<number>, center: THREE.Vector3): void {
+    const box = Array.from(boxLike);
+    const key = box.join(',');
+    if (key === this.boxKey) return;
+    this.boxKey = key;
+    this.world.clear();
+    let size: THREE.Vector3;
+    let floorY: number;
+    if (box.length === 3) {
+      size = new THREE.Vector3(box[0], box[1], box[2]);
+      const edges = new THREE.LineSegments(
+        new THREE.EdgesGeometry(new THREE.BoxGeometry(box[0], box[1], box[2])),
+        new THREE.LineBasicMaterial({ color: 0x5a6270 }),
+      );
+      this.world.add(edges);
+      floorY = -box[1] / 2;
+      const floor = new THREE.Mesh(
+        new THREE.PlaneGeometry(box[0], box[2]),
+        new THREE.MeshBasicMaterial({ color: 0x2a3140, side: THREE.DoubleSide }),
+      );
+      floor.rotation.x = -Math.PI / 2;
+      floor.position.y = floorY - 1e-3;
+      this.world.add(floor);
+      const grid = new THREE.GridHelper(Math.max(box[0], box[2]), 10, 0x3c4556, 0x3c4556);
+      grid.position.y = floorY;
+      this.world.add(grid);
+    } else {
+      size = new THREE.Vector3(6, 6, 6);
+      floorY = center.y - 3;
+      const grid = new THREE.GridHelper(10, 10, 0x3c4556, 0x3c4556);
+      grid.position.y = floorY;
+      this.world.add(grid);
+    }
+    const target = box.length === 3 ? new THREE.Vector3(0, 0, 0) : center;
+    const r = size.length();
+    this.controls.target.copy(target);
+    this.camera.position.copy(target).add(new THREE.Vector3(0.45, 0.35, 0.85).multiplyScalar(r * 1.35));
+    this.camera.near = r / 500;
+    this.camera.far = r * 50;
+    this.camera.updateProjectionMatrix();
+    this.controls.update();
+  }
+
+  draw(sims: Sim[], selection: number[]): void {
+    sims.forEach((s, k) => this.bodies[k]?.update(s, k === 0 ? selection : []));
+    this.renderer.render(this.scene, this.camera);
+  }
+
+  /** Screen position (CSS pixels) of a world point. */
+  project(x: number, y: number, z: number): { x: number; y: number; behind: boolean } {
+    const v = new THREE.Vector3(x, y, z).project(this.camera);
+    const rect = this.canvas.getBoundingClientRect();
+    return { x: ((v.x + 1) / 2) * rect.width, y: ((1 - v.y) / 2) * rect.height, behind: v.z > 1 };
+  }
+
+  /** The particle of `sim` nearest to the cursor (CSS pixels in the canvas), within `radius` px. */
+  pick(sim: Sim, px: number, py: number, radius = 24): number | null {
+    const p = positions(sim);
+    const n = p.length / 3;
+    const v = new THREE.Vector3();
+    const rect = this.canvas.getBoundingClientRect();
+    let best = -1;
+    let bestD = radius * radius;
+    let bestDepth = Infinity;
+    for (let i = 0; i < n; i++) {
+      v.set(p[3 * i], p[3 * i + 1], p[3 * i + 2]).project(this.camera);
+      if (v.z > 1) continue;
+      const dx = ((v.x + 1) / 2) * rect.width - px;
+      const dy = ((1 - v.y) / 2) * rect.height - py;
+      const d = dx * dx + dy * dy;
+      if (d < bestD - 1e-9 || (Math.abs(d - bestD) < 1e-9 && v.z < bestDepth)) {
+        best = i;
+        bestD = d;
+        bestDepth = v.z;
+      }
+    }
+    return best >= 0 ? best : null;
+  }
+
+  /** The point under the cursor on the plane through `through` facing the camera (the view plane). */
+  viewPlanePoint(px: number, py: number, through: THREE.Vector3): THREE.Vector3 | null {
+    const rect = this.canvas.getBoundingClientRect();
+    const ndc = new THREE.Vector2((px / rect.width) * 2 - 1, 1 - (py / rect.height) * 2);
+    const ray = new THREE.Raycaster();
+    ray.setFromCamera(ndc, this.camera);
+    const normal = new THREE.Vector3();
+    this.camera.getWorldDirection(normal);
+    const plane = new THREE.Plane().setFromNormalAndCoplanarPoint(normal, through);
+    const hit = new THREE.Vector3();
+    return ray.ray.intersectPlane(plane, hit) ? hit : null;
+  }
+}

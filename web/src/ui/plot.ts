@@ -1,0 +1,96 @@
+// A rolling line plot on a 2D canvas: a few named series, auto-scaled, newest sample on the right.
+export interface Series {
+  name: string;
+  color: string;
+  values: number[];
+}
+
+export class Plot {
+  readonly series: Series[] = [];
+  private ctx: CanvasRenderingContext2D;
+
+  constructor(
+    readonly canvas: HTMLCanvasElement,
+    readonly title: string,
+    readonly unit: string,
+    readonly capacity = 300,
+  ) {
+    const ctx = canvas.getContext('2d');
+    if (!ctx) throw new Error('no 2D canvas');
+    this.ctx = ctx;
+  }
+
+  /** Replaces the series (names and colours); clears the data. */
+  setSeries(defs: { name: string; color: string }[]): void {
+    this.series.length = 0;
+    for (const d of defs) this.series.push({ ...d, values: [] });
+  }
+
+  clear(): void {
+    for (const s of this.series) s.values.length = 0;
+  }
+
+  /** Appends one sample to each series, in order (NaN leaves a gap). */
+  push(values: number[]): void {
+    this.series.forEach((s, k) => {
+      s.values.push(values[k] ?? NaN);
+      if (s.values.length > this.capacity) s.values.shift();
+    });
+  }
+
+  draw(): void {
+    const { ctx, canvas } = this;
+    const w = canvas.width;
+    const h = canvas.height;
+    ctx.fillStyle = '#1b1e24';
+    ctx.fillRect(0, 0, w, h);
+    let lo = Infinity;
+    let hi = -Infinity;
+    for (const s of this.series)
+      for (const v of s.values)
+        if (Number.isFinite(v)) {
+          lo = Math.min(lo, v);
+          hi = Math.max(hi, v);
+        }
+    ctx.font = '10px system-ui, sans-serif';
+    ctx.fillStyle = '#9aa3b2';
+    ctx.fillText(this.title, 4, 11);
+    if (!Number.isFinite(lo)) return;
+    if (hi - lo < 1e-12 * Math.max(1, Math.abs(hi))) {
+      hi += 0.5 * Math.max(1e-12, Math.abs(hi));
+      lo -= 0.5 * Math.max(1e-12, Math.abs(lo));
+    }
+    const top = 16;
+    const bottom = h - 4;
+    const y = (v: number) => bottom - ((v - lo) / (hi - lo)) * (bottom - top);
+    // Earlier series are drawn wider, so a curve hidden under a later one still shows as an edge.
+    this.series.forEach((s, k) => {
+      ctx.lineWidth = 1.5 + 2 * (this.series.length - 1 - k);
+      ctx.strokeStyle = s.color;
+      ctx.beginPath();
+      let pen = false;
+      const n = s.values.length;
+      s.values.forEach((v, i) => {
+        if (!Number.isFinite(v)) {
+          pen = false;
+          return;
+        }
+        const x = w - (n - 1 - i) * (w / this.capacity);
+        if (pen) ctx.lineTo(x, y(v));
+        else ctx.moveTo(x, y(v));
+        pen = true;
+      });
+      ctx.stroke();
+    });
+    ctx.fillStyle = '#9aa3b2';
+    const fmt = (v: number) => (Math.abs(v) >= 1e4 || (Math.abs(v) < 1e-2 && v !== 0) ? v.toExponential(2) : v.toFixed(3));
+    ctx.fillText(`${fmt(hi)} ${this.unit}`, w - 90, 11);
+    ctx.fillText(`${fmt(lo)}`, w - 90, h - 6);
+    let lx = 4 + ctx.measureText(this.title).width + 8;
+    for (const s of this.series) {
+      ctx.fillStyle = s.color;
+      ctx.fillText(s.name, lx, 11);
+      lx += ctx.measureText(s.name).width + 8;
+    }
+  }
+}

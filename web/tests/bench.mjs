@@ -1,0 +1,86 @@
+// The sandbox benchmark (run by scripts/bench-web.sh): jello-10 under RK4 at 10 steps of 1 ms per
+// frame. Prints (1) wasm vs native on the same work — the same frames of steps from the same start,
+// timed per frame; (2) the live page at 10 steps per frame: simulation ms per frame measured in
+// the page, and the frame rate headless Chromium reaches with its software renderer.
+import { execFileSync } from 'node:child_process';
+import { serve, launch, open, screenshot } from './harness.mjs';
+
+const SCENE = 'jello-10';
+const METHOD = 'rk4';
+const STEPS = 10;
+const H = 0.001;
+const FRAMES = Number(process.argv[2] ?? 200);
+const LIVE_SECONDS = Number(process.argv[3] ?? 8);
+
+const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
+
+const native = JSON.parse(
+  execFileSync(process.env.NATIVE_BENCH, [SCENE, METHOD, String(STEPS), String(H), String(FRAMES)], { encoding: 'utf8' }),
+);
+
+const server = await serve();
+const context = await launch();
+try {
+  const page = await open(context, server.url, 'preset=drag');
+  const wasm = await page.evaluate(
+    ({ SCENE, METHOD, STEPS, H, FRAMES }) => {
+      const sim = window.softstep.engine.Sim.fromPreset(SCENE);
+      sim.setMethod(METHOD);
+      const times = [];
+      for (let f = 0; f < FRAMES; f++) {
+        const t0 = performance.now();
+        for (let k = 0; k < STEPS; k++) if (!sim.step(H)) break;
+        times.push(performance.now() - t0);
+      }
+      const out = { times, hash: sim.stateHash() };
+      sim.free();
+      return out;
+    },
+    { SCENE, METHOD, STEPS, H, FRAMES },
+  );
+  await page.close();
+
+  // The live page: the sandbox's own loop, 10 steps a frame, budget lifted so it measures the work.
+  const live = await open(context, server.url, `preset=${SCENE}&method=${METHOD}&maxStep=${H}&stepsPerFrame=${STEPS}&budgetMs=1000`);
+  const start = await live.evaluate(() => ({ t: performance.now(), frames: 0 }));
+  await live.evaluate(() => {
+    window.__frames = 0;
+    const tick = () => {
+      window.__frames++;
+      requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+  });
+  await live.waitForTimeout(LIVE_SECONDS * 1000);
+  const liveOut = await live.evaluate(() => {
+    const { app } = window.softstep;
+    return { ms: app.plots.time.series[0].values.slice(), frames: window.__frames, now: performance.now(), t: app.sim.time() };
+  });
+  await screenshot(live, 'bench-jello-10');
+  await live.close();
+  const liveFps = liveOut.frames / ((liveOut.now - start.t) / 1000);
+  const freeFall = Math.min(90, FRAMES); // before the lattice reaches the floor (≈ 1 s)
+
+  const report = {
+    work: `${SCENE}, ${METHOD}, ${STEPS} steps of ${H} s per frame, ${FRAMES} frames from the start`,
+    native_ms_per_frame: { median: native.ms_per_frame_median, mean: native.ms_per_frame_mean },
+    wasm_ms_per_frame: { median: median(wasm.times), mean: mean(wasm.times) },
+    wasm_free_fall_ms_per_frame_median: median(wasm.times.slice(0, freeFall)),
+    wasm_speed_vs_native_median: native.ms_per_frame_median / median(wasm.times),
+    wasm_speed_vs_native_mean: native.ms_per_frame_mean / mean(wasm.times),
+    same_state_hash: native.state_hash === wasm.hash,
+    page_sim_ms_per_frame: { median: median(liveOut.ms), mean: mean(liveOut.ms), frames: liveOut.ms.length },
+    page_fps_headless_software: liveFps,
+    page_simulated_seconds: liveOut.t,
+  };
+  console.log(JSON.stringify(report, null, 2));
+  console.log(
+    `jello-10 RK4 ×10/frame: wasm ${report.wasm_ms_per_frame.median.toFixed(2)} ms/frame median ` +
+      `(native ${report.native_ms_per_frame.median.toFixed(2)}), wasm/native speed ${report.wasm_speed_vs_native_median.toFixed(2)}×; ` +
+      `in the page ${report.page_sim_ms_per_frame.median.toFixed(2)} ms/frame median, ${liveFps.toFixed(1)} fps headless`,
+  );
+} finally {
+  await context.close();
+  await server.close();
+}

@@ -1,0 +1,305 @@
+// The sandbox's browser tests: headless Debian Chromium (playwright-core) against web/dist served
+// on 127.0.0.1. Each test saves a screenshot under target/web-tests/. Run by scripts/test-web.sh.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { existsSync } from 'node:fs';
+import { join } from 'node:path';
+import { serve, launch, open, screenshot, ROOT } from './harness.mjs';
+
+let server;
+let context;
+
+before(async () => {
+  server = await serve();
+  context = await launch();
+});
+
+after(async () => {
+  await context?.close();
+  await server?.close();
+});
+
+/** Counts pixels of the WebGL canvas that differ from the background, and near-white ones. */
+async function canvasPixels(page) {
+  return page.evaluate(() => {
+    const src = document.getElementById('view');
+    const c = document.createElement('canvas');
+    c.width = src.width;
+    c.height = src.height;
+    const ctx = c.getContext('2d');
+    ctx.drawImage(src, 0, 0);
+    const d = ctx.getImageData(0, 0, c.width, c.height).data;
+    let drawn = 0;
+    let bright = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      const diff = Math.abs(d[i] - 0x14) + Math.abs(d[i + 1] - 0x16) + Math.abs(d[i + 2] - 0x1a);
+      if (diff > 24) drawn++;
+      if (d[i] > 200 && d[i + 1] > 200 && d[i + 2] > 200) bright++;
+    }
+    return { drawn, bright, total: d.length / 4 };
+  });
+}
+
+/** Screen position (page pixels) of particle i. */
+async function particleOnScreen(page, i) {
+  return page.evaluate((i) => {
+    const { app, engine } = window.softstep;
+    const x = engine.positions(app.sim);
+    const p = app.view.project(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+    const r = app.view.canvas.getBoundingClientRect();
+    return { x: r.left + p.x, y: r.top + p.y };
+  }, i);
+}
+
+/** Two particles far apart on screen, so a click picks exactly the one meant. */
+async function farApartPair(page) {
+  return page.evaluate(() => {
+    const { app, engine } = window.softstep;
+    const x = engine.positions(app.sim);
+    const n = x.length / 3;
+    const s = [];
+    for (let i = 0; i < n; i++) s.push(app.view.project(x[3 * i], x[3 * i + 1], x[3 * i + 2]));
+    const clear = (i) => s.every((q, j) => j === i || Math.hypot(q.x - s[i].x, q.y - s[i].y) > 30);
+    let best = null;
+    for (let a = 0; a < n; a++)
+      for (let b = a + 1; b < n; b++) {
+        if (!clear(a) || !clear(b)) continue;
+        const d = Math.hypot(s[a].x - s[b].x, s[a].y - s[b].y);
+        if (!best || d > best.d) best = { a, b, d };
+      }
+    return best;
+  });
+}
+
+const simTime = (page) => page.evaluate(() => window.softstep.app.sim.time());
+
+test('the page draws the world and the particles on the canvas', async () => {
+  const page = await open(context, server.url, 'preset=box-good');
+  await page.waitForFunction(() => window.softstep.app.sim.time() > 0.5);
+  const px = await canvasPixels(page);
+  await screenshot(page, 'canvas-drawn');
+  assert.ok(px.drawn > 0.02 * px.total, `only ${px.drawn} of ${px.total} pixels differ from the background`);
+  assert.ok(px.bright > 30, `particles and springs should draw bright pixels, got ${px.bright}`);
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});
+
+test('gona-blow under euler shows Kaboom; after switching to RK4 and reset it survives 60 s', async () => {
+  const page = await open(context, server.url, 'preset=gona-blow&method=euler');
+  await page.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
+  const text = await page.textContent('#kaboom-text');
+  await screenshot(page, 'kaboom');
+  assert.match(text, /euler/);
+  assert.match(text, /h = 0\.01 s/);
+  assert.match(text, /J/);
+  assert.equal(await page.evaluate(() => window.softstep.app.running), false, 'the simulation pauses');
+  await page.click('#kaboom-rk4');
+  assert.equal(await page.inputValue('#method'), 'rk4');
+  const generation = await page.evaluate(() => window.softstep.app.generation);
+  await page.click('#reset');
+  const fresh = await page.evaluate(() => ({ g: window.softstep.app.generation, t: window.softstep.app.sim.time(), m: window.softstep.app.sim.method() }));
+  assert.equal(fresh.m, 'rk4', 'reset keeps the chosen integrator');
+  assert.equal(fresh.g, generation + 1, 'reset rebuilt the scene');
+  assert.ok(fresh.t < 5, `reset starts the scene again (t = ${fresh.t})`);
+  await page.waitForFunction(() => window.softstep.app.sim.time() >= 60, null, { timeout: 90000 });
+  await screenshot(page, 'kaboom-rk4-survives');
+  assert.equal(await page.isHidden('#kaboom'), true);
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.exploded()), false);
+  assert.ok(page.url().includes('method=rk4'), page.url());
+  await page.close();
+});
+
+test('dragging a particle moves it with the mouse spring', async () => {
+  const page = await open(context, server.url, 'preset=box-good&gravity=0,0,0');
+  await page.waitForTimeout(300);
+  const pair = await farApartPair(page);
+  assert.ok(pair, 'some particle is clear of the others on screen');
+  const i = pair.a;
+  const before = await page.evaluate((i) => Array.from(window.softstep.engine.positions(window.softstep.app.sim).slice(3 * i, 3 * i + 3)), i);
+  const at = await particleOnScreen(page, i);
+  await page.mouse.move(at.x, at.y);
+  await page.mouse.down();
+  for (let k = 1; k <= 20; k++) {
+    await page.mouse.move(at.x + 10 * k, at.y - 4 * k);
+    await page.waitForTimeout(50);
+  }
+  await page.waitForTimeout(500);
+  const selection = await page.evaluate(() => Array.from(window.softstep.app.sim.selection()));
+  const after = await page.evaluate((i) => Array.from(window.softstep.engine.positions(window.softstep.app.sim).slice(3 * i, 3 * i + 3)), i);
+  await screenshot(page, 'drag');
+  await page.mouse.up();
+  assert.deepEqual(selection, [i]);
+  const moved = Math.hypot(after[0] - before[0], after[1] - before[1], after[2] - before[2]);
+  assert.ok(moved > 0.5, `particle ${i} moved only ${moved} m`);
+  const screen = await particleOnScreen(page, i);
+  assert.ok(screen.x > at.x + 40, `it followed the cursor to the right (${at.x} → ${screen.x})`);
+  await page.close();
+});
+
+test('selecting two particles and pressing Enter adds a spring between them', async () => {
+  const page = await open(context, server.url, 'preset=box-bad&gravity=0,0,0');
+  await page.waitForTimeout(300);
+  const before = await page.evaluate(() => window.softstep.app.sim.springCount());
+  const pair = await farApartPair(page);
+  assert.ok(pair);
+  const a = await particleOnScreen(page, pair.a);
+  await page.mouse.click(a.x, a.y);
+  const b = await particleOnScreen(page, pair.b);
+  await page.keyboard.down('Shift');
+  await page.mouse.click(b.x, b.y);
+  await page.keyboard.up('Shift');
+  assert.deepEqual(await page.evaluate(() => Array.from(window.softstep.app.sim.selection())), [pair.a, pair.b]);
+  await page.keyboard.press('Enter');
+  const after = await page.evaluate(() => window.softstep.app.sim.springCount());
+  const ends = await page.evaluate(() => Array.from(window.softstep.app.sim.springEnds()).slice(-2));
+  await page.waitForTimeout(200);
+  await screenshot(page, 'connect');
+  assert.equal(after, before + 1);
+  assert.deepEqual(ends, [pair.a, pair.b]);
+  await page.close();
+});
+
+test('compare mode runs three integrators with three energy curves', async () => {
+  const page = await open(context, server.url, 'preset=box-good');
+  await page.selectOption('#cmp0', 'euler');
+  await page.selectOption('#cmp1', 'midpoint');
+  await page.selectOption('#cmp2', 'rk4');
+  await page.check('#compare');
+  await page.waitForFunction(() => window.softstep.app.plots.energy.series.every((s) => s.values.length > 60));
+  const info = await page.evaluate(() => {
+    const { app } = window.softstep;
+    return {
+      methods: app.runs.map((r) => r.sim.method()),
+      series: app.plots.energy.series.map((s) => ({ name: s.name, color: s.color, n: s.values.filter(Number.isFinite).length })),
+    };
+  });
+  // Each curve's colour is on the plot canvas.
+  const colours = await page.evaluate((cols) => {
+    const c = document.getElementById('plot-energy');
+    const d = c.getContext('2d').getImageData(0, 16, c.width, c.height - 16).data;
+    return cols.map((hex) => {
+      const [r, g, b] = [1, 3, 5].map((k) => parseInt(hex.slice(k, k + 2), 16));
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - r) + Math.abs(d[i + 1] - g) + Math.abs(d[i + 2] - b) < 30) n++;
+      return n;
+    });
+  }, info.series.map((s) => s.color));
+  await screenshot(page, 'compare');
+  assert.deepEqual(info.methods, ['euler', 'midpoint', 'rk4']);
+  assert.deepEqual(info.series.map((s) => s.name), ['euler', 'midpoint', 'rk4']);
+  for (const s of info.series) assert.ok(s.n > 60, `${s.name} has ${s.n} samples`);
+  colours.forEach((n, k) => assert.ok(n > 20, `curve ${info.series[k].name} drew ${n} pixels`));
+  assert.ok(page.url().includes('compare=euler%2Cmidpoint%2Crk4') || page.url().includes('compare=euler,midpoint,rk4'), page.url());
+  await page.close();
+});
+
+test('a malformed scene file shows a clear error and the page keeps working', async () => {
+  const page = await open(context, server.url, 'preset=box-good');
+  const bad = '{"format": "softstep-scene/1", "name": "broken", "particles": [{"position": [0, 0]}]}';
+  await page.setInputFiles('#file', { name: 'broken.json', mimeType: 'application/json', buffer: Buffer.from(bad) });
+  await page.waitForSelector('#error:not([hidden])');
+  const message = await page.textContent('#error-text');
+  await screenshot(page, 'malformed-file');
+  assert.match(message, /broken\.json/);
+  assert.match(message, /particles\[0\]\.position/);
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.name), 'box-good', 'the old scene stays');
+  const t0 = await simTime(page);
+  await page.waitForTimeout(500);
+  assert.ok((await simTime(page)) > t0, 'the simulation still runs');
+  // A good file still opens afterwards: a saved scene and an OBJ mesh.
+  const saved = await page.evaluate(() => window.softstep.engine.Sim.fromPreset('rope-20').toSceneJson());
+  await page.setInputFiles('#file', { name: 'rope.json', mimeType: 'application/json', buffer: Buffer.from(saved) });
+  await page.waitForFunction(() => window.softstep.app.sim.name === 'rope-20');
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.particleCount()), 20);
+  const obj = 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nf 1 2 3 4\nl 1 5\n';
+  await page.setInputFiles('#file', { name: 'quad.obj', mimeType: 'text/plain', buffer: Buffer.from(obj) });
+  await page.waitForFunction(() => window.softstep.app.sim.name === 'quad');
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.springCount()), 5);
+  assert.equal(await page.isHidden('#error'), true);
+  await page.close();
+});
+
+test('a URL with parameters restores them', async () => {
+  const query =
+    'preset=box-bad&method=midpoint&maxStep=0.005&timeScale=2&drag=0.5&gravity=0,-1,0.25&restitution=0.3&friction=0.2&stiffness=7&damping=0.3&mouseStiffness=4&userForce=3&fixedStep=1';
+  const page = await open(context, server.url, query);
+  const ui = await page.evaluate(() => {
+    const v = (id) => document.getElementById(id).value;
+    return {
+      preset: v('preset'),
+      method: v('method'),
+      maxStep: v('maxStep'),
+      timeScale: v('timeScale'),
+      drag: v('drag'),
+      gy: v('gy'),
+      gz: v('gz'),
+      restitution: v('restitution'),
+      friction: v('friction'),
+      stiffness: v('stiffness'),
+      damping: v('damping'),
+      mouseStiffness: v('mouseStiffness'),
+      userForce: v('userForce'),
+      fixed: document.getElementById('fixedStep').checked,
+    };
+  });
+  const sim = await page.evaluate(() => {
+    const s = window.softstep.app.sim;
+    return { method: s.method(), maxStep: s.maxStep(), drag: s.drag(), gravity: Array.from(s.gravity()), ks: s.springStiffness(), fixed: s.fixedStep(), mouse: s.mouseStiffness() };
+  });
+  await screenshot(page, 'url-restore');
+  assert.deepEqual(ui, {
+    preset: 'box-bad',
+    method: 'midpoint',
+    maxStep: '0.005',
+    timeScale: '2',
+    drag: '0.5',
+    gy: '-1',
+    gz: '0.25',
+    restitution: '0.3',
+    friction: '0.2',
+    stiffness: '7',
+    damping: '0.3',
+    mouseStiffness: '4',
+    userForce: '3',
+    fixed: true,
+  });
+  assert.deepEqual(sim, { method: 'midpoint', maxStep: 0.005, drag: 0.5, gravity: [0, -1, 0.25], ks: 7, fixed: true, mouse: 4 });
+  // A change made in the page goes back into the URL.
+  await page.fill('#friction', '0.45');
+  await page.press('#friction', 'Enter');
+  await page.waitForFunction(() => location.search.includes('friction=0.45'));
+  await page.close();
+});
+
+test('determinism: wasm and native give the same state_hash for the same scene, method and steps', async () => {
+  const native = process.env.NATIVE_HASH || join(ROOT, 'target', 'release', 'examples', 'native_hash');
+  assert.ok(existsSync(native), `${native} is missing: scripts/test-web.sh builds it`);
+  const cases = [
+    ['box-good', 'euler', 500, 0.01],
+    ['gona-blow-2', 'rk4', 400, 0.01],
+    ['diamond', 'midpoint', 300, 0.01],
+    ['jello-5', 'rk4', 200, 0.001],
+    ['cloth-16', 'verlet', 200, 0.002],
+  ];
+  const page = await open(context, server.url, 'preset=drag');
+  for (const [scene, method, steps, h] of cases) {
+    const want = JSON.parse(execFileSync(native, [scene, method, String(steps), String(h)], { encoding: 'utf8' }));
+    const got = await page.evaluate(
+      ({ scene, method, steps, h }) => {
+        const sim = window.softstep.engine.Sim.fromPreset(scene);
+        sim.setMethod(method);
+        for (let i = 0; i < steps; i++) if (!sim.step(h)) break;
+        const out = { hash: sim.stateHash(), steps: sim.steps() };
+        sim.free();
+        return out;
+      },
+      { scene, method, steps, h },
+    );
+    assert.equal(got.steps, want.steps, `${scene}/${method}: step count`);
+    assert.equal(got.hash, want.state_hash, `${scene}/${method}: wasm ${got.hash} vs native ${want.state_hash}`);
+    assert.match(got.hash, /^[0-9a-f]{16}$/);
+  }
+  await screenshot(page, 'determinism');
+  await page.close();
+});
