@@ -217,6 +217,47 @@ test('a malformed scene file shows a clear error and the page keeps working', as
   await page.waitForFunction(() => window.softstep.app.sim.name === 'quad');
   assert.equal(await page.evaluate(() => window.softstep.app.sim.springCount()), 5);
   assert.equal(await page.isHidden('#error'), true);
+  // Dropping a file on the page opens it the same way (and a bad drop reports too).
+  await page.evaluate(() => {
+    const drop = (name, text) => {
+      const dt = new DataTransfer();
+      dt.items.add(new File([text], name, { type: 'application/json' }));
+      window.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+    };
+    drop('dropped.json', window.softstep.engine.Sim.fromPreset('pendulum').toSceneJson());
+  });
+  await page.waitForFunction(() => window.softstep.app.sim.name === 'pendulum');
+  await page.evaluate(() => {
+    const dt = new DataTransfer();
+    dt.items.add(new File(['not json at all'], 'junk.json'));
+    window.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+  });
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.textContent('#error-text'), /junk\.json.*line 1/);
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.name), 'pendulum');
+  await page.close();
+});
+
+test('an overloaded page slows simulated time and says so instead of freezing', async () => {
+  const page = await open(context, server.url, 'preset=jello-10&budgetMs=1');
+  await page.waitForSelector('#slow:not([hidden])', { timeout: 20000 });
+  const probe = await page.evaluate(async () => {
+    const t0 = performance.now();
+    let frames = 0;
+    await new Promise((done) => {
+      const tick = () => (++frames >= 10 ? done() : requestAnimationFrame(tick));
+      requestAnimationFrame(tick);
+    });
+    const { app } = window.softstep;
+    app.status();
+    return { ms: (performance.now() - t0) / frames, simMs: app.simMs, realTime: app.realTime, text: document.getElementById('slow').textContent };
+  });
+  await screenshot(page, 'slow-notice');
+  const factor = Number(probe.text.match(/running at ([0-9.]+)× real time/)?.[1]);
+  assert.ok(factor > 0 && factor < 0.95, `notice: ${probe.text}`);
+  assert.ok(Math.abs(factor - probe.realTime) < 0.051, `${factor} vs measured ${probe.realTime}`);
+  assert.ok(probe.simMs < 20, `the budget holds simulation to ${probe.simMs} ms a frame`);
+  assert.ok(probe.ms < 500, `frames keep coming (${probe.ms} ms each)`);
   await page.close();
 });
 
@@ -283,6 +324,10 @@ test('determinism: wasm and native give the same state_hash for the same scene, 
     ['cloth-16', 'verlet', 200, 0.002],
   ];
   const page = await open(context, server.url, 'preset=drag');
+  // Every integrator the engine has (new ones included, from wasm), on a small stiff scene.
+  const all = await page.evaluate(() => window.softstep.engine.methods());
+  assert.ok(all.includes('rk4') && all.length >= 6, `methods: ${all}`);
+  for (const m of all) cases.push(['box-good', m, 300, 0.01]);
   for (const [scene, method, steps, h] of cases) {
     const want = JSON.parse(execFileSync(native, [scene, method, String(steps), String(h)], { encoding: 'utf8' }));
     const got = await page.evaluate(

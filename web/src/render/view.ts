@@ -90,6 +90,8 @@ class Body {
       this.linePos = new Float32Array(6 * m);
       this.lineStrain = new Float32Array(2 * m);
       this.pinned = sim.pinnedMask();
+      // Big lattices: small points, so the springs stay visible.
+      (this.points.material as THREE.PointsMaterial).size = n > 2000 ? 2 : n > 300 ? 3.5 : 7;
       const pg = this.points.geometry;
       pg.setAttribute('position', new THREE.BufferAttribute(this.pointPos, 3).setUsage(THREE.DynamicDrawUsage));
       pg.setAttribute('color', new THREE.BufferAttribute(this.pointColor, 3).setUsage(THREE.DynamicDrawUsage));

@@ -243,7 +243,7 @@ export class App {
     for (const p of Object.values(this.plots)) p.draw();
   }
 
-  private status(): void {
+  status(): void {
     const s = this.sim;
     const st = stats(s);
     const lines = [
