@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use crate::integrate::{Ode, SecondOrder};
+use crate::integrate::{ForceJacobian, JacobianMode, Ode, SecondOrder};
 use crate::model::Model;
 
 /// The mouse spring: pulls selected particles toward a target point.
@@ -192,12 +192,14 @@ pub struct ParticleSystem<'a> {
     pub external: &'a ExternalForces,
     /// Right-hand-side (force) evaluations made through this system.
     pub evaluations: u64,
+    /// (α, β) of the last [`ForceJacobian::prepare`].
+    prepared: (f64, f64),
 }
 
 impl<'a> ParticleSystem<'a> {
     /// Wraps a model and its external forces.
     pub fn new(model: &'a Model, external: &'a ExternalForces) -> Self {
-        ParticleSystem { model, external, evaluations: 0 }
+        ParticleSystem { model, external, evaluations: 0, prepared: (0.0, 0.0) }
     }
 }
 
@@ -210,6 +212,91 @@ impl SecondOrder for ParticleSystem<'_> {
             bytemuck::cast_slice(x),
             bytemuck::cast_slice(v),
             bytemuck::cast_slice_mut(a),
+        );
+    }
+
+    fn jacobian(&mut self) -> Option<&mut dyn ForceJacobian> {
+        Some(self)
+    }
+}
+
+impl ForceJacobian for ParticleSystem<'_> {
+    fn inverse_mass(&self, w: &mut [f64]) {
+        for (wi, &m) in w.chunks_exact_mut(3).zip(self.model.inv_mass()) {
+            wi.fill(m);
+        }
+    }
+
+    fn apply(
+        &mut self,
+        _t: f64,
+        x: &[f64],
+        v: &[f64],
+        u: &[f64],
+        alpha: f64,
+        beta: f64,
+        mode: JacobianMode,
+        out: &mut [f64],
+    ) {
+        crate::jacobian::apply(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            bytemuck::cast_slice(u),
+            alpha,
+            beta,
+            mode,
+            bytemuck::cast_slice_mut(out),
+        );
+    }
+
+    fn prepare(
+        &mut self,
+        _t: f64,
+        x: &[f64],
+        _v: &[f64],
+        alpha: f64,
+        beta: f64,
+        mode: JacobianMode,
+        cache: &mut Vec<f64>,
+    ) -> bool {
+        self.prepared = (alpha, beta);
+        crate::jacobian::prepare(self.model, bytemuck::cast_slice(x), alpha, beta, mode, cache)
+    }
+
+    fn apply_prepared(&mut self, cache: &[f64], u: &[f64], out: &mut [f64]) {
+        let (alpha, beta) = self.prepared;
+        crate::jacobian::apply_prepared(
+            self.model,
+            self.external,
+            alpha,
+            beta,
+            cache,
+            bytemuck::cast_slice(u),
+            bytemuck::cast_slice_mut(out),
+        );
+    }
+
+    fn diagonal(
+        &mut self,
+        _t: f64,
+        x: &[f64],
+        v: &[f64],
+        alpha: f64,
+        beta: f64,
+        mode: JacobianMode,
+        out: &mut [f64],
+    ) {
+        crate::jacobian::diagonal(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            alpha,
+            beta,
+            mode,
+            bytemuck::cast_slice_mut(out),
         );
     }
 }

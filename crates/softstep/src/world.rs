@@ -3,10 +3,12 @@
 //! One step of size h, in this order (the only place the order is written):
 //!
 //! 1. **accumulate forces** at the start state: `f0 = f(t, y)`, with the state's energy terms;
-//! 2. **integrate** from `y` over what is left of the step;
+//! 2. **integrate** from `y` over what is left of the step (an adaptive method may cover less:
+//!    then stages 1–3 repeat until the step is covered);
 //! 3. **resolve collisions**: if a free particle crossed a wall, search for the time of contact,
 //!    re-integrating from the same start (step 2 again, reusing `f0`), bounce there, re-accumulate
-//!    forces and integrate the rest of the step (bounded number of contacts per step);
+//!    forces and integrate the rest of the step (bounded number of contacts per step); after a
+//!    bounce the integrator restarts (adaptive and multistep methods forget their history);
 //! 4. **audit energy**: book losses and work, check for an explosion.
 
 use glam::DVec3;
@@ -14,7 +16,7 @@ use glam::DVec3;
 use crate::collide;
 use crate::energy::{AuditSettings, EnergyAudit, EnergyTerms, Explosion, ExplosionReason};
 use crate::forces::{accelerations, ExternalForces, ForceTotals, ParticleSystem};
-use crate::integrate::{Integrator, Method, StepReport, Workspace};
+use crate::integrate::{Integrator, Method, StepReport, Tolerances, Workspace};
 use crate::model::Model;
 use crate::state::State;
 
@@ -55,6 +57,9 @@ pub struct Stats {
     pub force_evaluations: u64,
     /// Wall bounces.
     pub contacts: u64,
+    /// Integrator steps accepted (one per step for fixed-step methods without contacts; adaptive
+    /// methods may take several per step).
+    pub accepted_steps: u64,
     /// Steps rejected by adaptive methods.
     pub rejected_steps: u64,
     /// Inner solver iterations (implicit methods).
@@ -98,6 +103,7 @@ pub struct World {
     /// User and mouse forces; set them between steps.
     pub external: ExternalForces,
     integrator: Box<dyn Integrator>,
+    tolerances: Tolerances,
     settings: Settings,
     scratch: Scratch,
     audit: EnergyAudit,
@@ -118,6 +124,7 @@ impl World {
             state,
             external,
             integrator: method.integrator(),
+            tolerances: Tolerances::default(),
             settings,
             scratch: Scratch::default(),
             audit,
@@ -184,7 +191,20 @@ impl World {
     pub fn set_method(&mut self, method: Method) {
         if method != self.method() {
             self.integrator = method.integrator();
+            self.integrator.set_tolerances(self.tolerances);
         }
+    }
+
+    /// The tolerances of adaptive methods and implicit solvers.
+    pub fn tolerances(&self) -> Tolerances {
+        self.tolerances
+    }
+
+    /// Sets the tolerances of adaptive methods and implicit solvers (kept across method changes).
+    pub fn set_tolerances(&mut self, tolerances: Tolerances) {
+        self.tolerances = tolerances;
+        self.integrator.set_tolerances(tolerances);
+        self.integrator.restart();
     }
 
     /// The energy ledger.
@@ -239,12 +259,19 @@ impl World {
         let start_t = self.state.t;
         let start = self.accumulate_forces::<true>();
         let mut left = h;
-        for event in 0..=MAX_CONTACT_EVENTS {
+        let mut events = 0;
+        loop {
             let report = self.integrate(left);
-            let taken = self.resolve_collisions(report.h, event == MAX_CONTACT_EVENTS);
+            let (taken, bounced) = self.resolve_collisions(report.h, events == MAX_CONTACT_EVENTS);
             self.state.t += taken;
             left -= taken;
-            if left <= h * 1e-12 {
+            if bounced {
+                events += 1;
+                self.integrator.restart();
+            }
+            // Adaptive methods progress by at least min(h_min, left) a substep, fixed-step ones
+            // cover `left` unless a contact cuts it (at most MAX_CONTACT_EVENTS times): bounded.
+            if left <= h * 1e-12 || !self.state.is_finite() {
                 break;
             }
             self.accumulate_forces::<false>();
@@ -293,17 +320,19 @@ impl World {
             .expect("the particle system offers the second-order view every method may need");
         self.stats.force_evaluations += sys.evaluations;
         self.stats.rejected_steps += report.rejected as u64;
+        self.stats.accepted_steps += 1;
         self.stats.solver_iterations += report.solver_iterations as u64;
         report
     }
 
     /// Stage 3: walls. If a free particle crossed one during the last `h`, binary-search the time
     /// of contact, re-integrating from the snapshot, and stop the step there. Then bounce and
-    /// project everything touching a wall. Returns the time actually covered.
-    fn resolve_collisions(&mut self, h: f64, last_event: bool) -> f64 {
+    /// project everything touching a wall. Returns the time actually covered and whether any
+    /// particle bounced.
+    fn resolve_collisions(&mut self, h: f64, last_event: bool) -> (f64, bool) {
         let Some(half) = collide::half_extent(&self.model.env) else {
             self.record_step(h);
-            return h;
+            return (h, false);
         };
         let crossed = |world: &World| {
             collide::deepest_free_penetration(half, world.state.x(), &world.scratch.free) > 0.0
@@ -321,8 +350,9 @@ impl World {
                     lo = mid;
                 }
             }
-            taken = hi;
-            self.integrate(hi);
+            // An adaptive method may cover less than asked: the step ends where it got to.
+            taken = self.integrate(hi).h;
+            self.stats.accepted_steps -= CONTACT_BISECTIONS as u64 + 1;
         }
         self.record_step(taken);
         let (x, v) = self.state.xv_mut();
@@ -330,7 +360,7 @@ impl World {
             collide::resolve_contacts(&self.model.env, half, x, v, self.model.mass(), self.model.inv_mass());
         self.stats.contacts += contacts as u64;
         self.audit.book_restitution(lost);
-        taken
+        (taken, contacts > 0)
     }
 
     fn record_step(&mut self, h: f64) {

@@ -1,0 +1,177 @@
+//! Bulirsch–Stoer: Gragg's modified midpoint rule with polynomial extrapolation in h², adaptive
+//! in order and step (the extrapolation code ODEX of Hairer, Nørsett & Wanner, "Solving ODEs I",
+//! 2nd ed., 1993, §II.9, in a simplified form; Bulirsch & Stoer, Numer. Math. 8, 1966).
+//!
+//! - Gragg: with `n` substeps of `H/n`, `z₀ = y`, `z₁ = z₀ + (H/n) f(z₀)`,
+//!   `zₘ₊₁ = zₘ₋₁ + 2 (H/n) f(zₘ)`; `T_{j,1} = z_n` has an asymptotic error expansion in even powers
+//!   of H/n (for even n), so Aitken–Neville extrapolation
+//!   `T_{j,k+1} = T_{j,k} + (T_{j,k} − T_{j−1,k}) / ((n_j / n_{j−k})² − 1)` gains two orders a column.
+//! - Step-number sequence n = 2, 4, 6, 8, … (Deuflhard's harmonic sequence ×2), at most 8 rows:
+//!   `T_{k,k}` has order 2k. The error estimate of column k is `|T_{k,k} − T_{k,k−1}|`.
+//! - Order and step: after each accepted step, the work per unit step `W_k = A_k / H_k` (A_k the
+//!   evaluations to build row k, `H_k = H · 0.94 (0.65 / err_k)^(1/(2k−1))`) picks the next column
+//!   and step (ODEX's rule: go one column up when that promises less work).
+//! - Force evaluations per step: n₁ + … + n_k − k + 1 (the caller's `f0` starts every row).
+//! - Stability: adaptive. Very efficient at tight tolerances on smooth problems.
+
+use super::control::{error_norm, initial_step, Tolerances};
+use super::{IntegrateError, Integrator, Method, Ode, StepReport, Workspace};
+
+/// Most rows of the extrapolation table.
+pub const MAX_ROWS: usize = 8;
+
+fn substeps(j: usize) -> usize {
+    2 * (j + 1)
+}
+
+/// Evaluations to build rows 0..=j (f0 shared by all rows, counted once).
+fn work(j: usize) -> f64 {
+    1.0 + (0..=j).map(|i| substeps(i) as f64 - 1.0).sum::<f64>()
+}
+
+/// Bulirsch–Stoer extrapolation with adaptive order and step.
+#[derive(Clone, Debug)]
+pub struct BulirschStoer {
+    tol: Tolerances,
+    next_h: Option<f64>,
+    /// Target column (0-based row index of the final row).
+    k_target: usize,
+}
+
+impl Default for BulirschStoer {
+    fn default() -> Self {
+        BulirschStoer { tol: Tolerances::default(), next_h: None, k_target: 4 }
+    }
+}
+
+impl Integrator for BulirschStoer {
+    fn method(&self) -> Method {
+        Method::BulirschStoer
+    }
+
+    fn step(
+        &mut self,
+        sys: &mut dyn Ode,
+        t: f64,
+        y: &mut [f64],
+        f0: &[f64],
+        h: f64,
+        ws: &mut Workspace,
+    ) -> Result<StepReport, IntegrateError> {
+        let dim = y.len();
+        let tol = self.tol;
+        let [y0, mut cur, mut nxt, mut za, mut zb, fz, t0, t1, t2, t3, t4, t5, t6, t7] =
+            ws.buffers::<14>(dim);
+        let table: [&mut [f64]; MAX_ROWS] = [t0, t1, t2, t3, t4, t5, t6, t7];
+        let h_cap = h.min(tol.h_max);
+        let proposal = match self.next_h {
+            _ if tol.fixed_step => h,
+            Some(p) => p,
+            None => initial_step(sys, t, y, f0, 2 * self.k_target as u32 + 2, h_cap, &tol, za, zb),
+        };
+        let mut h_try = proposal.min(h_cap).max(tol.h_min.min(h_cap));
+        if tol.fixed_step {
+            h_try = h;
+        }
+        y0.copy_from_slice(y);
+        let mut rejected = 0;
+        let mut errs = [f64::INFINITY; MAX_ROWS];
+        loop {
+            let last_row = (self.k_target + 1).min(MAX_ROWS - 1);
+            let mut accepted_row = None;
+            for j in 0..=last_row {
+                // Gragg's modified midpoint with n substeps into `cur`.
+                let n = substeps(j);
+                let hs = h_try / n as f64;
+                za.copy_from_slice(y0);
+                for d in 0..dim {
+                    zb[d] = y0[d] + hs * f0[d];
+                }
+                for m in 1..n {
+                    sys.rhs(t + m as f64 * hs, zb, fz);
+                    for d in 0..dim {
+                        za[d] += 2.0 * hs * fz[d];
+                    }
+                    std::mem::swap(&mut za, &mut zb);
+                }
+                cur.copy_from_slice(zb);
+                // Aitken–Neville: fold the new row into the table.
+                for l in 1..=j {
+                    let r = (n as f64 / substeps(j - l) as f64).powi(2) - 1.0;
+                    for d in 0..dim {
+                        nxt[d] = cur[d] + (cur[d] - table[l - 1][d]) / r;
+                    }
+                    table[l - 1].copy_from_slice(cur);
+                    if l == j {
+                        for d in 0..dim {
+                            za[d] = nxt[d] - cur[d];
+                        }
+                        errs[j] = error_norm(za, y0, nxt, &tol);
+                    }
+                    std::mem::swap(&mut cur, &mut nxt);
+                }
+                table[j].copy_from_slice(cur);
+                if j >= 1 && j + 1 >= self.k_target && errs[j] <= 1.0 {
+                    accepted_row = Some(j);
+                    break;
+                }
+            }
+            let h_of = |j: usize| -> f64 {
+                let e = errs[j].max(1e-10);
+                let expo = 1.0 / (2 * j + 1) as f64;
+                let fac = (0.94 * (0.65 / e).powf(expo)).clamp(0.02, 4.0);
+                h_try * fac
+            };
+            let at_floor = h_try <= tol.h_min || tol.fixed_step;
+            match accepted_row {
+                Some(k) => {
+                    y.copy_from_slice(&table[k][..]);
+                    // Order and step selection by work per unit step.
+                    let mut best = k;
+                    if k >= 2 && work(k - 1) / h_of(k - 1) < 0.9 * work(k) / h_of(k) {
+                        best = k - 1;
+                    }
+                    let mut h_new = h_of(best);
+                    if best == k && k + 1 < MAX_ROWS && rejected == 0 {
+                        let w_prev = if k >= 2 { work(k - 1) / h_of(k - 1) } else { f64::INFINITY };
+                        if work(k) / h_of(k) < 0.9 * w_prev {
+                            best = k + 1;
+                            h_new = h_of(k) * work(k + 1) / work(k);
+                        }
+                    }
+                    if rejected > 0 {
+                        h_new = h_new.min(h_try);
+                    }
+                    self.k_target = best.clamp(2, MAX_ROWS - 2);
+                    let h_new = h_new.max(tol.h_min);
+                    self.next_h = Some(h_new);
+                    return Ok(StepReport { h: h_try, next_h: h_new, rejected, solver_iterations: 0 });
+                }
+                None if at_floor => {
+                    y.copy_from_slice(&table[last_row][..]);
+                    self.next_h = Some(tol.h_min);
+                    return Ok(StepReport { h: h_try, next_h: tol.h_min, rejected, solver_iterations: 0 });
+                }
+                None => {
+                    rejected += 1;
+                    let h_new = h_of(last_row).min(0.5 * h_try);
+                    h_try = if h_new.is_finite() { h_new } else { 0.2 * h_try };
+                    h_try = h_try.max(tol.h_min);
+                }
+            }
+        }
+    }
+
+    fn restart(&mut self) {
+        self.next_h = None;
+        self.k_target = 4;
+    }
+
+    fn set_tolerances(&mut self, tol: Tolerances) {
+        self.tol = tol;
+    }
+
+    fn tolerances(&self) -> Tolerances {
+        self.tol
+    }
+}

@@ -1,0 +1,155 @@
+//! Step doubling, the column's adaptive step size, for any fixed-step base method of order p.
+//!
+//! Take one step of h (result `y₁`) and two of h/2 (result `y₂`) from the same start. Their
+//! difference estimates the local error of `y₂`: `e ≈ (y₂ − y₁) / (2ᵖ − 1)` (Richardson). If the
+//! scaled norm of `e` ([`error_norm`]) exceeds 1 the trial is rejected and retried with a smaller h;
+//! otherwise it is accepted with the extrapolated value `y₂ + e`, which is of order p + 1, and the
+//! next step is `h · clamp(0.9 · err^(−1/(p+1)), 0.2, 5)` (no growth right after a rejection).
+//! (Hairer, Nørsett & Wanner, "Solving ODEs I", 2nd ed., 1993, §II.4 "Richardson extrapolation";
+//! Press et al., "Numerical Recipes", 3rd ed., 2007, §17.2.)
+//!
+//! Evaluations per accepted trial: those of three base steps minus the two that share `f0`,
+//! plus one at the midpoint.
+
+use super::control::{elementary_factor, error_norm, initial_step, Tolerances};
+use super::{IntegrateError, Integrator, Method, Ode, StepReport, Workspace};
+
+/// Step doubling around the base method `B` (of order `p`).
+#[derive(Clone, Debug)]
+pub struct StepDoubling<B> {
+    base: B,
+    method: Method,
+    p: u32,
+    tol: Tolerances,
+    next_h: Option<f64>,
+    /// The base method's own stage storage (the outer workspace holds this method's buffers).
+    inner: Workspace,
+}
+
+impl<B: Integrator> StepDoubling<B> {
+    /// Step doubling of `base`, of order `p`, reported as `method`.
+    pub fn new(base: B, method: Method, p: u32) -> Self {
+        StepDoubling { base, method, p, tol: Tolerances::default(), next_h: None, inner: Workspace::new() }
+    }
+
+    /// The step the controller will try next (None before the first step or after a restart).
+    pub fn next_step(&self) -> Option<f64> {
+        self.next_h
+    }
+}
+
+impl<B: Integrator> Integrator for StepDoubling<B> {
+    fn method(&self) -> Method {
+        self.method
+    }
+
+    fn step(
+        &mut self,
+        sys: &mut dyn Ode,
+        t: f64,
+        y: &mut [f64],
+        f0: &[f64],
+        h: f64,
+        ws: &mut Workspace,
+    ) -> Result<StepReport, IntegrateError> {
+        let dim = y.len();
+        let tol = self.tol;
+        let [y0, yfull, fmid, err] = ws.buffers::<4>(dim);
+        let h_cap = h.min(tol.h_max);
+        let proposal = match self.next_h {
+            _ if tol.fixed_step => h,
+            Some(p) => p,
+            None => initial_step(sys, t, y, f0, self.p, h_cap, &tol, yfull, fmid),
+        };
+        let mut h_try = proposal.min(h_cap).max(tol.h_min.min(h_cap));
+        if tol.fixed_step {
+            h_try = h;
+        }
+        y0.copy_from_slice(y);
+        let denom = (1u64 << self.p) as f64 - 1.0;
+        let mut rejected = 0;
+        loop {
+            yfull.copy_from_slice(y0);
+            self.base.step(sys, t, yfull, f0, h_try, &mut self.inner)?;
+            y.copy_from_slice(y0);
+            let half = 0.5 * h_try;
+            self.base.step(sys, t, y, f0, half, &mut self.inner)?;
+            sys.rhs(t + half, y, fmid);
+            self.base.step(sys, t + half, y, fmid, half, &mut self.inner)?;
+            for i in 0..dim {
+                err[i] = (y[i] - yfull[i]) / denom;
+            }
+            let e = error_norm(err, y0, y, &tol);
+            let at_floor = h_try <= tol.h_min || tol.fixed_step;
+            if e <= 1.0 || at_floor {
+                for (yi, &ei) in y.iter_mut().zip(err.iter()) {
+                    *yi += ei;
+                }
+                let mut fac = elementary_factor(e, self.p as f64 + 1.0);
+                if rejected > 0 {
+                    fac = fac.min(1.0);
+                }
+                let next = (h_try * fac).max(tol.h_min);
+                self.next_h = Some(next);
+                return Ok(StepReport { h: h_try, next_h: next, rejected, solver_iterations: 0 });
+            }
+            rejected += 1;
+            h_try = (h_try * elementary_factor(e, self.p as f64 + 1.0).min(0.9)).max(tol.h_min);
+        }
+    }
+
+    fn restart(&mut self) {
+        self.next_h = None;
+        self.base.restart();
+    }
+
+    fn set_tolerances(&mut self, tol: Tolerances) {
+        self.tol = tol;
+    }
+
+    fn tolerances(&self) -> Tolerances {
+        self.tol
+    }
+}
+
+/// Defines a named step-doubling method around a base method.
+macro_rules! doubling_method {
+    ($(#[$doc:meta])* $name:ident, $base:ty, $method:expr, $p:literal) => {
+        $(#[$doc])*
+        #[derive(Clone, Debug)]
+        pub struct $name(pub $crate::integrate::doubling::StepDoubling<$base>);
+
+        impl Default for $name {
+            fn default() -> Self {
+                $name($crate::integrate::doubling::StepDoubling::new(<$base>::default(), $method, $p))
+            }
+        }
+
+        impl $crate::integrate::Integrator for $name {
+            fn method(&self) -> $crate::integrate::Method {
+                $method
+            }
+            fn step(
+                &mut self,
+                sys: &mut dyn $crate::integrate::Ode,
+                t: f64,
+                y: &mut [f64],
+                f0: &[f64],
+                h: f64,
+                ws: &mut $crate::integrate::Workspace,
+            ) -> Result<$crate::integrate::StepReport, $crate::integrate::IntegrateError> {
+                self.0.step(sys, t, y, f0, h, ws)
+            }
+            fn restart(&mut self) {
+                self.0.restart()
+            }
+            fn set_tolerances(&mut self, tol: $crate::integrate::Tolerances) {
+                self.0.set_tolerances(tol)
+            }
+            fn tolerances(&self) -> $crate::integrate::Tolerances {
+                self.0.tolerances()
+            }
+        }
+    };
+}
+pub(crate) use doubling_method;

@@ -1,0 +1,125 @@
+//! Explicit embedded Runge–Kutta pairs with the FSAL property ("first same as last": the last
+//! stage is f at the new state, so an accepted step hands the next one its first stage), driven
+//! by the PI controller of [`super::control`]. Shared by [`super::bogacki_shampine`] and
+//! [`super::dormand_prince`].
+
+use super::control::{error_norm, initial_step, PiController, Tolerances};
+use super::{Ode, StepReport, Workspace};
+
+/// Most stages of a pair here (Dormand–Prince has 7).
+pub(crate) const MAX_STAGES: usize = 7;
+
+/// Butcher tableau of an FSAL pair: `a[S−1]` is the solution weights `b`; `e = b − b̂`.
+pub(crate) struct Tableau {
+    pub stages: usize,
+    pub c: [f64; MAX_STAGES],
+    pub a: [[f64; MAX_STAGES]; MAX_STAGES],
+    pub e: [f64; MAX_STAGES],
+    /// Order of the propagated solution.
+    pub order: u32,
+    /// Order of the embedded (error-estimating) solution.
+    pub lower: u32,
+}
+
+/// What an embedded pair remembers between steps.
+#[derive(Clone, Debug)]
+pub(crate) struct Embedded {
+    pub tol: Tolerances,
+    pub ctrl: PiController,
+    pub next_h: Option<f64>,
+    /// `f(t + h, y₁)` of the last accepted step.
+    pub fsal: Vec<f64>,
+    pub fsal_valid: bool,
+}
+
+impl Embedded {
+    pub fn new(lower: u32) -> Self {
+        Embedded {
+            tol: Tolerances::default(),
+            ctrl: PiController::new(lower),
+            next_h: None,
+            fsal: Vec::new(),
+            fsal_valid: false,
+        }
+    }
+
+    pub fn restart(&mut self) {
+        self.next_h = None;
+        self.ctrl.reset();
+        self.fsal_valid = false;
+    }
+
+    /// One accepted step of at most `h` (retrying rejected trials). On acceptance `accept` is
+    /// called with `(y0, y1, h, stages)` where `stages[0] = f0` and `stages[S−1] = f(t+h, y₁)`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        tab: &Tableau,
+        sys: &mut dyn Ode,
+        t: f64,
+        y: &mut [f64],
+        f0: &[f64],
+        h: f64,
+        ws: &mut Workspace,
+        mut accept: impl FnMut(&[f64], &[f64], f64, &[&[f64]]),
+    ) -> StepReport {
+        let dim = y.len();
+        let s = tab.stages;
+        let tol = self.tol;
+        self.fsal_valid = false;
+        let [y0, errb, k1, k2, k3, k4, k5, k6, ..] = ws.buffers::<{ MAX_STAGES + 2 }>(dim);
+        let h_cap = h.min(tol.h_max);
+        let proposal = match self.next_h {
+            _ if tol.fixed_step => h,
+            Some(p) => p,
+            None => initial_step(sys, t, y, f0, tab.order, h_cap, &tol, y0, errb),
+        };
+        let mut h_try = proposal.min(h_cap).max(tol.h_min.min(h_cap));
+        if tol.fixed_step {
+            h_try = h;
+        }
+        y0.copy_from_slice(y);
+        let k: [&mut [f64]; MAX_STAGES - 1] = [k1, k2, k3, k4, k5, k6];
+        let mut rejected = 0;
+        loop {
+            // Stages 2..S; the state of the last one is y₁ (FSAL), left in `y`.
+            for i in 1..s {
+                for d in 0..dim {
+                    let mut acc = tab.a[i][0] * f0[d];
+                    for (j, kj) in k.iter().enumerate().take(i - 1) {
+                        acc += tab.a[i][j + 1] * kj[d];
+                    }
+                    y[d] = y0[d] + h_try * acc;
+                }
+                sys.rhs(t + tab.c[i] * h_try, y, k[i - 1]);
+            }
+            for d in 0..dim {
+                let mut acc = tab.e[0] * f0[d];
+                for (j, kj) in k.iter().enumerate().take(s - 1) {
+                    acc += tab.e[j + 1] * kj[d];
+                }
+                errb[d] = h_try * acc;
+            }
+            let err = error_norm(errb, y0, y, &tol);
+            let at_floor = h_try <= tol.h_min || tol.fixed_step;
+            let (ok, h_new) = self.ctrl.decide(err, h_try);
+            if ok || at_floor {
+                let h_new = h_new.max(tol.h_min);
+                self.next_h = Some(h_new);
+                let last = &*k[s - 2];
+                self.fsal.clear();
+                self.fsal.extend_from_slice(last);
+                self.fsal_valid = true;
+                let mut stages: [&[f64]; MAX_STAGES] = [&[]; MAX_STAGES];
+                stages[0] = f0;
+                for i in 1..s {
+                    stages[i] = &*k[i - 1];
+                }
+                accept(y0, y, h_try, &stages[..s]);
+                return StepReport { h: h_try, next_h: h_new, rejected, solver_iterations: 0 };
+            }
+            rejected += 1;
+            h_try = h_new.max(tol.h_min);
+        }
+    }
+}

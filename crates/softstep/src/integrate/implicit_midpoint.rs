@@ -1,0 +1,67 @@
+//! The implicit midpoint rule `y₁ = y₀ + h f((y₀ + y₁)/2)` for `M x'' = F(x, v)`:
+//! `v₁ = v₀ + h M⁻¹ F(x½, v½)`, `x₁ = x₀ + h v½`, with `v½ = (v₀ + v₁)/2`, `x½ = (x₀ + x₁)/2`,
+//! solved for `Δv = v₁ − v₀` by Newton's method with matrix-free PCG on
+//! `M − h/2 ∂F/∂v − h²/4 ∂F/∂x` ([`super::implicit`], scheme `c = ½`).
+//!
+//! - Order 2; symmetric and symplectic (Hairer, Lubich & Wanner, "Geometric Numerical
+//!   Integration", 2nd ed., 2006, §II.1, §VI.3): on `y' = λy` the amplification is
+//!   `(1 + hλ/2)/(1 − hλ/2)`, of modulus exactly 1 on the imaginary axis, so an undamped
+//!   oscillator keeps its amplitude at every step size (no artificial damping), and the method is
+//!   A-stable. Its first Newton iteration alone (linearised at the start) is already second order;
+//!   the default takes up to 3 (`Tolerances::newton_iterations` changes it), which keeps
+//!   nonlinear springs' energy close to conserved.
+//! - Force evaluations per step: 1 (the caller's `f0`) plus one per further Newton iteration; CG
+//!   iterations in [`StepReport::solver_iterations`].
+
+use super::implicit::{implicit_step, ImplicitMemory};
+use super::{IntegrateError, Integrator, Method, Ode, StepReport, Tolerances, Workspace};
+
+/// Implicit midpoint rule.
+#[derive(Clone, Debug, Default)]
+pub struct ImplicitMidpoint {
+    tol: Tolerances,
+    memory: ImplicitMemory,
+}
+
+impl Integrator for ImplicitMidpoint {
+    fn method(&self) -> Method {
+        Method::ImplicitMidpoint
+    }
+
+    fn step(
+        &mut self,
+        sys: &mut dyn Ode,
+        t: f64,
+        y: &mut [f64],
+        f0: &[f64],
+        h: f64,
+        ws: &mut Workspace,
+    ) -> Result<StepReport, IntegrateError> {
+        let newton = if self.tol.newton_iterations == 0 { 3 } else { self.tol.newton_iterations };
+        implicit_step(
+            &mut self.memory,
+            Method::ImplicitMidpoint,
+            0.5,
+            newton,
+            &self.tol,
+            sys,
+            t,
+            y,
+            f0,
+            h,
+            ws,
+        )
+    }
+
+    fn restart(&mut self) {
+        self.memory.restart();
+    }
+
+    fn set_tolerances(&mut self, tol: Tolerances) {
+        self.tol = tol;
+    }
+
+    fn tolerances(&self) -> Tolerances {
+        self.tol
+    }
+}

@@ -1,0 +1,223 @@
+//! Force Jacobians of the particle world, as matrix-free products, for the implicit integrators.
+//!
+//! For a spring with `d = x_a − x_b`, `l = |d|`, `n = d / l`, `dv = v_a − v_b`, rest length L,
+//! stiffness ks and damping kd, the force on a is `F_a = −ks (l − L) n − kd (dv·n) n` and b gets
+//! `−F_a`. Every block depends on `d` and `dv` only, so with `δ = u_a − u_b` the products are
+//! `(J u)_a = B δ`, `(J u)_b = −B δ` for the 3×3 blocks (Baraff & Witkin, "Large Steps in Cloth
+//! Simulation", SIGGRAPH 1998, §4–5; Witkin & Baraff, "Physically Based Modeling", 1997, §C):
+//!
+//! - elastic `∂F_a/∂x_a = −ks [n nᵀ + (1 − L/l)(I − n nᵀ)]` (symmetric);
+//! - damping `∂F_a/∂v_a = −kd n nᵀ` (symmetric);
+//! - damping, position part `∂F_a/∂x_a ⊃ −(kd / l) [n dvᵀ + (dv·n)(I − 2 n nᵀ)]` (not symmetric:
+//!   only [`JacobianMode::Exact`] includes it; Baraff & Witkin drop it to keep the system symmetric).
+//!
+//! Drag `−drag v` gives `∂F/∂v = −drag I`; the mouse spring `ks_m (target − x)` gives
+//! `∂F/∂x = −ks_m I` on its particles; gravity and the user force are constant. A spring whose
+//! ends coincide contributes nothing (as in the force kernel).
+//!
+//! [`JacobianMode::Definite`] clamps `1 − L/l` at 0 (a compressed spring's transverse stiffness is
+//! dropped: Choi & Ko, "Stable but responsive cloth", SIGGRAPH 2002), which makes `−∂F/∂x`
+//! positive semidefinite.
+
+use glam::DVec3;
+
+use crate::forces::ExternalForces;
+use crate::integrate::JacobianMode;
+use crate::model::Model;
+
+/// `out = α ∂F/∂x u + β ∂F/∂v u` at positions `x`, velocities `v` (all one `DVec3` per
+/// particle). Forces in N, so `out` is in N per unit of `u`. No allocation.
+#[allow(clippy::too_many_arguments)]
+pub fn apply(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    u: &[DVec3],
+    alpha: f64,
+    beta: f64,
+    mode: JacobianMode,
+    out: &mut [DVec3],
+) {
+    let n = model.len();
+    assert!(x.len() == n && v.len() == n && u.len() == n && out.len() == n, "sizes differ");
+    let drag = model.env.drag;
+    for (o, &ui) in out.iter_mut().zip(u) {
+        *o = -beta * drag * ui;
+    }
+    if let Some(mouse) = &ext.mouse {
+        for &i in &mouse.particles {
+            if let Some(o) = out.get_mut(i as usize) {
+                *o -= alpha * mouse.stiffness * u[i as usize];
+            }
+        }
+    }
+    for sp in model.springs() {
+        let (ia, ib) = (sp.a as usize, sp.b as usize);
+        let d = x[ia] - x[ib];
+        let len2 = d.length_squared();
+        if len2 == 0.0 {
+            continue;
+        }
+        let len = len2.sqrt();
+        let nn = d / len;
+        let du = u[ia] - u[ib];
+        let ndu = nn.dot(du);
+        let mut c = 1.0 - sp.rest_length / len;
+        if mode == JacobianMode::Definite {
+            c = c.max(0.0);
+        }
+        // elastic: −ks [n (n·δ) + c (δ − n (n·δ))]
+        let elastic = -sp.stiffness * (nn * ndu + c * (du - nn * ndu));
+        // damping, velocity part: −kd n (n·δ)
+        let damp_v = -sp.damping * nn * ndu;
+        let mut b = alpha * elastic + beta * damp_v;
+        if mode == JacobianMode::Exact {
+            let dv = v[ia] - v[ib];
+            let r = dv.dot(nn);
+            let damp_x = -(sp.damping / len) * (nn * dv.dot(du) + r * (du - 2.0 * nn * ndu));
+            b += alpha * damp_x;
+        }
+        out[ia] += b;
+        out[ib] -= b;
+    }
+}
+
+/// The diagonal of `α ∂F/∂x + β ∂F/∂v` ([`JacobianMode::Exact`] is treated as `Symmetric`
+/// plus the damper's position term's diagonal).
+#[allow(clippy::too_many_arguments)]
+pub fn diagonal(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    alpha: f64,
+    beta: f64,
+    mode: JacobianMode,
+    out: &mut [DVec3],
+) {
+    let n = model.len();
+    assert!(x.len() == n && v.len() == n && out.len() == n, "sizes differ");
+    let drag = model.env.drag;
+    for o in out.iter_mut() {
+        *o = DVec3::splat(-beta * drag);
+    }
+    if let Some(mouse) = &ext.mouse {
+        for &i in &mouse.particles {
+            if let Some(o) = out.get_mut(i as usize) {
+                *o -= DVec3::splat(alpha * mouse.stiffness);
+            }
+        }
+    }
+    for sp in model.springs() {
+        let (ia, ib) = (sp.a as usize, sp.b as usize);
+        let d = x[ia] - x[ib];
+        let len2 = d.length_squared();
+        if len2 == 0.0 {
+            continue;
+        }
+        let len = len2.sqrt();
+        let nn = d / len;
+        let n2 = nn * nn;
+        let mut c = 1.0 - sp.rest_length / len;
+        if mode == JacobianMode::Definite {
+            c = c.max(0.0);
+        }
+        let elastic = -sp.stiffness * (n2 + c * (DVec3::ONE - n2));
+        let damp_v = -sp.damping * n2;
+        let mut b = alpha * elastic + beta * damp_v;
+        if mode == JacobianMode::Exact {
+            let dv = v[ia] - v[ib];
+            let r = dv.dot(nn);
+            b += alpha * (-(sp.damping / len) * (nn * dv + r * (DVec3::ONE - 2.0 * n2)));
+        }
+        // The a–a and b–b blocks both equal B.
+        out[ia] += b;
+        out[ib] += b;
+    }
+}
+
+/// Numbers cached per spring by [`prepare`]: the unit direction n and the two coefficients of
+/// `B = −p n nᵀ − q I`.
+pub const CACHE_PER_SPRING: usize = 5;
+
+/// Caches, for every spring, the block `B = α K_s + β D_s = −p n nᵀ − q I` with
+/// `p = α ks (1 − c) + β kd`, `q = α ks c`, `c = 1 − L/l` (the symmetric modes only; `Exact`
+/// returns false). After this a product costs one pass over springs without square roots.
+#[allow(clippy::too_many_arguments)]
+pub fn prepare(
+    model: &Model,
+    x: &[DVec3],
+    alpha: f64,
+    beta: f64,
+    mode: JacobianMode,
+    cache: &mut Vec<f64>,
+) -> bool {
+    if mode == JacobianMode::Exact {
+        return false;
+    }
+    let springs = model.springs();
+    cache.resize(CACHE_PER_SPRING * springs.len(), 0.0);
+    for (sp, c5) in springs.iter().zip(cache.chunks_exact_mut(CACHE_PER_SPRING)) {
+        let d = x[sp.a as usize] - x[sp.b as usize];
+        let len2 = d.length_squared();
+        if len2 == 0.0 {
+            c5.fill(0.0);
+            continue;
+        }
+        let len = len2.sqrt();
+        let nn = d / len;
+        let mut c = 1.0 - sp.rest_length / len;
+        if mode == JacobianMode::Definite {
+            c = c.max(0.0);
+        }
+        c5[0] = nn.x;
+        c5[1] = nn.y;
+        c5[2] = nn.z;
+        c5[3] = alpha * sp.stiffness * (1.0 - c) + beta * sp.damping;
+        c5[4] = alpha * sp.stiffness * c;
+    }
+    true
+}
+
+/// `out = (α ∂F/∂x + β ∂F/∂v) u` from a [`prepare`]d cache (same α, β for the per-particle
+/// drag and mouse terms).
+pub fn apply_prepared(
+    model: &Model,
+    ext: &ExternalForces,
+    alpha: f64,
+    beta: f64,
+    cache: &[f64],
+    u: &[DVec3],
+    out: &mut [DVec3],
+) {
+    let n = model.len();
+    assert!(u.len() == n && out.len() == n, "sizes differ");
+    let springs = model.springs();
+    assert_eq!(cache.len(), CACHE_PER_SPRING * springs.len(), "cache not prepared for this model");
+    let drag = model.env.drag;
+    for (o, &ui) in out.iter_mut().zip(u) {
+        *o = -beta * drag * ui;
+    }
+    if let Some(mouse) = &ext.mouse {
+        for &i in &mouse.particles {
+            if let Some(o) = out.get_mut(i as usize) {
+                *o -= alpha * mouse.stiffness * u[i as usize];
+            }
+        }
+    }
+    let up = u.as_ptr();
+    let op = out.as_mut_ptr();
+    for (sp, c5) in springs.iter().zip(cache.chunks_exact(CACHE_PER_SPRING)) {
+        let (ia, ib) = (sp.a as usize, sp.b as usize);
+        debug_assert!(ia < n && ib < n);
+        // SAFETY: `Model` keeps every spring's ends in range, and `u`, `out` have `n` entries.
+        let du = unsafe { *up.add(ia) - *up.add(ib) };
+        let nn = DVec3::new(c5[0], c5[1], c5[2]);
+        let b = -(c5[3] * nn.dot(du)) * nn - c5[4] * du;
+        unsafe {
+            *op.add(ia) += b;
+            *op.add(ib) -= b;
+        }
+    }
+}

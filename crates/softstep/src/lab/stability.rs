@@ -1,0 +1,103 @@
+//! Stability limits: the largest step `h` at which a fixed-step method stays bounded on a linear
+//! test problem with unit rate, found by bisection — so the number is `h·|λ|` (or `h·ω`).
+//!
+//! A run of 5000 steps is called unstable when `|y|` grows past 1000 × its start: just beyond a
+//! limit the amplification exceeds 1 by a margin proportional to the excess, which 5000 steps
+//! magnify past any transient growth of a stable run (the bisection resolves limits to ≈ 0.1%).
+//! Theory, from the amplification polynomials: Euler, midpoint, Heun 2 on the real axis and 0
+//! on the imaginary axis; RK4 2.785 and 2√2 ≈ 2.828; symplectic Euler and Verlet h·ω < 2 on the
+//! undamped oscillator; the implicit methods are stable for every h (reported as `None`).
+
+use crate::integrate::{Method, Ode, StepReport, Workspace};
+
+use super::problems::{Decay, Oscillator};
+
+/// Steps per stability run.
+pub const STEPS: usize = 5000;
+/// Growth of |y| that counts as unstable.
+pub const GROWTH: f64 = 1e3;
+
+/// A linear test problem with unit rate.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub enum StabilityProblem {
+    /// `v' = −v` (with `x' = v`): the negative real axis, h·λ.
+    RealAxis,
+    /// `x'' = −x`: the imaginary axis, h·ω.
+    Undamped,
+    /// `x'' = −x − 2ζ x'` with damping ratio ζ: the ray `λ = −ζ ± i√(1 − ζ²)`.
+    Damped(f64),
+}
+
+impl StabilityProblem {
+    /// The theoretical limit of h·|λ| for `method`, where it is known in closed form or from the
+    /// literature (`None`: unbounded, or not tabulated).
+    pub fn theory(self, method: Method) -> Option<f64> {
+        use Method::*;
+        match (self, method) {
+            (StabilityProblem::RealAxis, Euler | SymplecticEuler | Midpoint | Heun | Verlet) => Some(2.0),
+            (StabilityProblem::RealAxis, Rk4) => Some(2.785293563405282),
+            (StabilityProblem::Undamped, Euler | Midpoint | Heun) => Some(0.0),
+            (StabilityProblem::Undamped, Rk4) => Some(8f64.sqrt()),
+            (StabilityProblem::Undamped, SymplecticEuler | Verlet) => Some(2.0),
+            _ => None,
+        }
+    }
+
+    fn y0(self) -> [f64; 2] {
+        match self {
+            StabilityProblem::RealAxis => [0.0, 1.0],
+            _ => [1.0, 0.0],
+        }
+    }
+
+    fn system(self) -> Box<dyn Ode> {
+        match self {
+            StabilityProblem::RealAxis => Box::new(Decay { k: 1.0 }),
+            StabilityProblem::Undamped => Box::new(Oscillator { omega: 1.0, zeta: 0.0 }),
+            StabilityProblem::Damped(z) => Box::new(Oscillator { omega: 1.0, zeta: z }),
+        }
+    }
+}
+
+/// Whether `method` stays bounded at step `h` on `problem` over [`STEPS`] steps.
+pub fn is_stable(method: Method, problem: StabilityProblem, h: f64) -> bool {
+    let mut sys = problem.system();
+    let mut integ = method.integrator();
+    let mut ws = Workspace::new();
+    let mut y = problem.y0();
+    let mut f0 = [0.0; 2];
+    let n0 = (y[0] * y[0] + y[1] * y[1]).sqrt();
+    let mut t = 0.0;
+    for _ in 0..STEPS {
+        sys.rhs(t, &y, &mut f0);
+        let r: StepReport = match integ.step(sys.as_mut(), t, &mut y, &f0, h, &mut ws) {
+            Ok(r) => r,
+            Err(_) => return false,
+        };
+        t += r.h;
+        let n = (y[0] * y[0] + y[1] * y[1]).sqrt();
+        if !n.is_finite() || n > GROWTH * n0 {
+            return false;
+        }
+    }
+    true
+}
+
+/// The largest stable h·|λ| of `method` on `problem`, by bisection to relative precision 1e-4,
+/// searching below `cap`. `None` when stable at `cap` (A-stable methods).
+pub fn stability_limit(method: Method, problem: StabilityProblem, cap: f64) -> Option<f64> {
+    if is_stable(method, problem, cap) {
+        return None;
+    }
+    let mut lo = 0.0;
+    let mut hi = cap;
+    while hi - lo > 1e-4 * hi.max(1e-3) {
+        let mid = 0.5 * (lo + hi);
+        if is_stable(method, problem, mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
