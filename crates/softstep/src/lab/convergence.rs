@@ -17,7 +17,8 @@ pub struct ConvergencePoint {
 }
 
 /// Runs `method` with each step in `hs` from `(0, y0)` to `t1` and measures the max-norm error
-/// against `reference` (the exact or a much more accurate final state).
+/// against `reference` (the exact or a much more accurate final state). Adaptive methods run at
+/// fixed steps here ([`Tolerances::fixed`]).
 pub fn convergence(
     sys: &mut dyn Ode,
     method: Method,
@@ -29,6 +30,10 @@ pub fn convergence(
     hs.iter()
         .map(|&h| {
             let mut integrator = method.integrator();
+            if method.is_adaptive() {
+                // The formula's own convergence: exactly the steps asked for.
+                integrator.set_tolerances(Tolerances::fixed());
+            }
             let run = integrate(sys, integrator.as_mut(), 0.0, y0, t1, h)?;
             let error = run.y.iter().zip(reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             Ok(ConvergencePoint { h: (t1 / (t1 / h - 1e-9).ceil()), error, evaluations: run.evaluations })

@@ -9,6 +9,7 @@
 //! - [`work_precision`]: error against right-hand-side evaluations.
 
 pub mod convergence;
+pub mod figures;
 pub mod problems;
 pub mod solve;
 pub mod stability;

@@ -8,7 +8,7 @@
 //! on the imaginary axis; RK4 2.785 and 2√2 ≈ 2.828; symplectic Euler and Verlet h·ω < 2 on the
 //! undamped oscillator; the implicit methods are stable for every h (reported as `None`).
 
-use crate::integrate::{Method, Ode, StepReport, Workspace};
+use crate::integrate::{Method, Ode, StepReport, Tolerances, Workspace};
 
 use super::problems::{Decay, Oscillator};
 
@@ -59,10 +59,20 @@ impl StabilityProblem {
     }
 }
 
-/// Whether `method` stays bounded at step `h` on `problem` over [`STEPS`] steps.
+/// A fresh integrator; adaptive ones at fixed steps, so the limit is that of their formula.
+fn fixed_step(method: Method) -> Box<dyn crate::integrate::Integrator> {
+    let mut integ = method.integrator();
+    if method.is_adaptive() {
+        integ.set_tolerances(Tolerances::fixed());
+    }
+    integ
+}
+
+/// Whether `method` stays bounded at step `h` on `problem` over [`STEPS`] steps (adaptive
+/// methods at fixed steps: the limit of their formula).
 pub fn is_stable(method: Method, problem: StabilityProblem, h: f64) -> bool {
     let mut sys = problem.system();
-    let mut integ = method.integrator();
+    let mut integ = fixed_step(method);
     let mut ws = Workspace::new();
     let mut y = problem.y0();
     let mut f0 = [0.0; 2];
@@ -100,4 +110,61 @@ pub fn stability_limit(method: Method, problem: StabilityProblem, cap: f64) -> O
         }
     }
     Some(0.5 * (lo + hi))
+}
+
+/// The spectral radius of one step of `method` at `h` on `problem`: the one-step map of a
+/// linear problem is a 2×2 matrix, found by stepping the two unit vectors.
+pub fn amplification_radius(method: Method, problem: StabilityProblem, h: f64) -> f64 {
+    let mut cols = [[0.0; 2]; 2];
+    for (k, col) in cols.iter_mut().enumerate() {
+        let mut sys = problem.system();
+        let mut integ = fixed_step(method);
+        let mut ws = Workspace::new();
+        let mut y = [0.0; 2];
+        y[k] = 1.0;
+        let mut f0 = [0.0; 2];
+        sys.rhs(0.0, &y, &mut f0);
+        if integ.step(sys.as_mut(), 0.0, &mut y, &f0, h, &mut ws).is_err() {
+            return f64::INFINITY;
+        }
+        *col = y;
+    }
+    // Eigenvalues of [[a, b], [c, d]] with columns cols[0] = (a, c), cols[1] = (b, d).
+    let (a, c) = (cols[0][0], cols[0][1]);
+    let (b, d) = (cols[1][0], cols[1][1]);
+    let tr = a + d;
+    let det = a * d - b * c;
+    let disc = tr * tr / 4.0 - det;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        (tr / 2.0 + s).abs().max((tr / 2.0 - s).abs())
+    } else {
+        det.abs().sqrt()
+    }
+}
+
+/// The largest h below `cap` with amplification spectral radius ≤ 1 (bisection from the first
+/// unstable step found scanning up from 0), or `None` when stable throughout. One-step methods.
+pub fn amplification_limit(method: Method, problem: StabilityProblem, cap: f64) -> Option<f64> {
+    let stable = |h: f64| amplification_radius(method, problem, h) <= 1.0 + 1e-12;
+    // Scan for the first unstable step (regions need not be intervals far out), then bisect.
+    let n = 2000;
+    let mut prev = 0.0;
+    for i in 1..=n {
+        let h = cap * i as f64 / n as f64;
+        if !stable(h) {
+            let (mut lo, mut hi) = (prev, h);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if stable(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return Some(lo);
+        }
+        prev = h;
+    }
+    None
 }

@@ -1,0 +1,28 @@
+//! Work against precision on the Brusselator, as JSON lines: for each adaptive method (or the
+//! methods named on the command line) and each tolerance rtol = atol = 1e-3 … 1e-12, the error at
+//! t = 20 and the right-hand-side evaluations. `scripts/bench-brusselator.py` compares the
+//! Dormand–Prince line with SciPy's `solve_ivp(method="RK45")`.
+//!
+//! Run with `cargo run --release -p softstep --example work_precision [METHOD ...]`.
+
+use softstep::integrate::Method;
+use softstep::lab::work_precision::brusselator;
+
+fn main() {
+    let names: Vec<String> = std::env::args().skip(1).collect();
+    let methods: Vec<Method> = if names.is_empty() {
+        Method::ALL.iter().copied().filter(|m| m.is_adaptive()).collect()
+    } else {
+        names.iter().map(|n| n.parse().unwrap_or_else(|e| panic!("{e}"))).collect()
+    };
+    for m in methods {
+        for k in 3..=12 {
+            let tol = 10f64.powi(-k);
+            let p = brusselator(m, tol).expect("a first-order method");
+            println!(
+                "{{\"method\": \"{m}\", \"tol\": {tol:e}, \"evaluations\": {}, \"error\": {:e}, \"accepted\": {}, \"rejected\": {}}}",
+                p.evaluations, p.error, p.accepted, p.rejected
+            );
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! The data behind `softstep figures`: each function computes one figure's series (pure
+//! computation; the CLI draws and writes them).
+
+use crate::forces::{ExternalForces, ParticleSystem};
+use crate::integrate::{IntegrateError, Method};
+use crate::presets::preset;
+
+use super::convergence::{convergence, order, reference, ConvergencePoint};
+use super::stability::{amplification_limit, stability_limit, StabilityProblem};
+use super::work_precision::{self, WorkPoint};
+
+/// A named series of (x, y) points.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// The points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// The column's figures 1–3: `dv/dt = −kd v`, v(0) = 1, kd = 1, exact `e^(−t)` against Euler's
+/// iterates `vₙ = (1 − h kd)ⁿ` at step `h` (h·kd = `h_kd`), over 10 steps.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct DecayFigure {
+    /// h·kd.
+    pub h_kd: f64,
+    /// The exact solution, finely sampled.
+    pub exact: Series,
+    /// Euler's iterates.
+    pub euler: Series,
+}
+
+/// Figure data for `dv/dt = −kd v` with h·kd = `h_kd` (kd = 1).
+pub fn decay(h_kd: f64) -> DecayFigure {
+    let steps = 10;
+    let t_end = h_kd * steps as f64;
+    let exact = (0..=200).map(|i| {
+        let t = t_end * i as f64 / 200.0;
+        (t, (-t).exp())
+    });
+    let euler = (0..=steps).map(|n| (n as f64 * h_kd, (1.0 - h_kd).powi(n)));
+    DecayFigure {
+        h_kd,
+        exact: Series { label: "exact e^(−kd t)".into(), points: exact.collect() },
+        euler: Series { label: format!("Euler, h·kd = {h_kd}"), points: euler.collect() },
+    }
+}
+
+/// One method's convergence on the pendulum scene.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MethodConvergence {
+    /// The method.
+    pub method: Method,
+    /// Its nominal order.
+    pub order: u32,
+    /// Least-squares slope of log error against log h.
+    pub slope: f64,
+    /// The measurements.
+    pub points: Vec<ConvergencePoint>,
+}
+
+/// Steps of the convergence study: 2⁻⁸ … 2⁻¹² s (2⁻⁶ … 2⁻¹⁰ s for fourth order and up, whose
+/// errors reach round-off sooner).
+pub fn convergence_steps(method: Method) -> Vec<f64> {
+    let (a, b) = if method.order() >= 4 { (6, 10) } else { (8, 12) };
+    (a..=b).map(|k| 0.5f64.powi(k)).collect()
+}
+
+/// Convergence of `method` on a collision-free scene (its box is never reached) over `t_end`,
+/// against a Bulirsch–Stoer reference at tolerance 1e-14.
+pub fn scene_convergence(
+    scene: &crate::Scene,
+    method: Method,
+    t_end: f64,
+    hs: &[f64],
+) -> Result<MethodConvergence, IntegrateError> {
+    let (model, state, _, _) = scene.build("scene").expect("a valid scene");
+    let ext = ExternalForces::default();
+    let mut sys = ParticleSystem::new(&model, &ext);
+    let r = reference(&mut sys, state.y(), t_end)?;
+    let points = convergence(&mut sys, method, state.y(), t_end, &r, hs)?;
+    Ok(MethodConvergence { method, order: method.order(), slope: order(&points), points })
+}
+
+/// The `convergence` figure: every fixed-step method on the pendulum (a 1 kg bob on a ks = 50
+/// spring swinging from a pivot: smooth, nonlinear, never touching a wall) over 2 s.
+pub fn pendulum_convergence() -> Result<Vec<MethodConvergence>, IntegrateError> {
+    let scene = preset("pendulum").expect("built-in preset");
+    Method::ALL
+        .iter()
+        .filter(|m| !m.is_adaptive())
+        .map(|&m| scene_convergence(&scene, m, 2.0, &convergence_steps(m)))
+        .collect()
+}
+
+/// One method's stability limits.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MethodStability {
+    /// The method.
+    pub method: Method,
+    /// Largest stable h·|λ| on the negative real axis (`None`: unbounded).
+    pub real_axis: Option<f64>,
+    /// Largest stable h·ω on the undamped oscillator (`None`: unbounded).
+    pub undamped: Option<f64>,
+    /// Largest stable h·ω on the damped oscillator with ζ = [`DAMPING_RATIO`].
+    pub damped: Option<f64>,
+    /// Theory for the real axis, where known.
+    pub real_axis_theory: Option<f64>,
+    /// Theory for the undamped oscillator, where known.
+    pub undamped_theory: Option<f64>,
+    /// Theory for the damped oscillator: from the eigenvalues of the one-step amplification
+    /// matrix (one-step methods only).
+    pub damped_theory: Option<f64>,
+}
+
+/// Damping ratio of the damped oscillator in the stability study.
+pub const DAMPING_RATIO: f64 = 0.2;
+/// Largest h·ω searched; beyond it a method counts as unconditionally stable.
+pub const STABILITY_CAP: f64 = 100.0;
+
+/// Stability limits of one fixed-step method.
+pub fn method_stability(method: Method) -> MethodStability {
+    let damped = StabilityProblem::Damped(DAMPING_RATIO);
+    MethodStability {
+        method,
+        real_axis: stability_limit(method, StabilityProblem::RealAxis, STABILITY_CAP),
+        undamped: stability_limit(method, StabilityProblem::Undamped, STABILITY_CAP),
+        damped: stability_limit(method, damped, STABILITY_CAP),
+        real_axis_theory: StabilityProblem::RealAxis.theory(method),
+        undamped_theory: StabilityProblem::Undamped.theory(method),
+        damped_theory: if method.is_multistep() {
+            None
+        } else {
+            amplification_limit(method, damped, STABILITY_CAP)
+        },
+    }
+}
+
+/// The `stability` figure: every fixed-step method.
+pub fn stability() -> Vec<MethodStability> {
+    Method::ALL.iter().filter(|m| !m.is_adaptive()).map(|&m| method_stability(m)).collect()
+}
+
+/// One method's total energy over time on a scene.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EnergyTrace {
+    /// The method.
+    pub method: Method,
+    /// (t, total energy) samples.
+    pub energy: Vec<(f64, f64)>,
+    /// When the run exploded, if it did.
+    pub exploded_at: Option<f64>,
+}
+
+/// The `energy` figure: total energy over `duration` s on gona-blow at its step (0.01 s) for
+/// euler, midpoint, rk4, symplectic-euler, verlet and implicit-euler, sampled every 0.1 s.
+pub fn energy(duration: f64) -> Vec<EnergyTrace> {
+    let scene = preset("gona-blow").expect("built-in preset");
+    [
+        Method::Euler,
+        Method::Midpoint,
+        Method::Rk4,
+        Method::SymplecticEuler,
+        Method::Verlet,
+        Method::ImplicitEuler,
+    ]
+    .into_iter()
+    .map(|m| {
+        let mut world = scene.world("gona-blow").expect("valid preset");
+        world.set_method(m);
+        let h = world.settings().max_step;
+        let mut trace =
+            EnergyTrace { method: m, energy: vec![(0.0, world.energy().total())], exploded_at: None };
+        let steps = (duration / h).round() as u64;
+        let every = (0.1 / h).round().max(1.0) as u64;
+        for n in 1..=steps {
+            if let Err(e) = world.step(h) {
+                trace.exploded_at = Some(e.time);
+                trace.energy.push((world.state().t, world.energy().total()));
+                break;
+            }
+            if n % every == 0 {
+                trace.energy.push((world.state().t, world.energy().total()));
+            }
+        }
+        trace
+    })
+    .collect()
+}
+
+/// One method's work–precision curve on the Brusselator.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct WorkPrecision {
+    /// The method.
+    pub method: Method,
+    /// Whether the parameter is a tolerance (adaptive) or a step (fixed-step).
+    pub adaptive: bool,
+    /// The runs.
+    pub points: Vec<WorkPoint>,
+}
+
+/// The `work-precision` figure: every method that runs on a first-order system.
+pub fn work_precision() -> Result<Vec<WorkPrecision>, IntegrateError> {
+    work_precision::methods()
+        .into_iter()
+        .map(|m| {
+            let points = work_precision::default_parameters(m)
+                .into_iter()
+                .map(|p| work_precision::brusselator(m, p))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(WorkPrecision { method: m, adaptive: m.is_adaptive(), points })
+        })
+        .collect()
+}
