@@ -20,6 +20,11 @@ fi
 echo "test-web: building the native side of the determinism test"
 cargo build --release -p softstep-wasm --example native_hash
 export NATIVE_HASH="$root/target/release/examples/native_hash"
+if [ -f crates/softstep-cli/Cargo.toml ] && [ -z "${SOFTSTEP_CLI:-}" ]; then
+  echo "test-web: building the CLI for the determinism test against \`softstep run --json\`"
+  cargo build --release -p softstep-cli
+  export SOFTSTEP_CLI="$root/target/release/softstep"
+fi
 
 mkdir -p target/web-tests
 cd web

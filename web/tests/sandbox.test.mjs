@@ -2,7 +2,7 @@
 // on 127.0.0.1. Each test saves a screenshot under target/web-tests/. Run by scripts/test-web.sh.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
+import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync } from 'node:fs';
 import { join } from 'node:path';
 import { serve, launch, open, screenshot, ROOT } from './harness.mjs';
@@ -346,5 +346,40 @@ test('determinism: wasm and native give the same state_hash for the same scene, 
     assert.match(got.hash, /^[0-9a-f]{16}$/);
   }
   await screenshot(page, 'determinism');
+  await page.close();
+});
+
+// The same against the CLI's `softstep run --json` when it is built: the page repeats the CLI's
+// loop (steps of dt, the last one cut to end exactly at the duration).
+const cli = process.env.SOFTSTEP_CLI;
+test('determinism: wasm matches `softstep run --json` state_hash', { skip: cli ? false : 'SOFTSTEP_CLI not set (no CLI built)' }, async () => {
+  const page = await open(context, server.url, 'preset=drag');
+  const cases = [
+    ['box-good', 'euler', 0.01, 5],
+    ['gona-blow', 'euler', 0.01, 30],
+    ['jello-5', 'rk4', 0.001, 0.2],
+    ['diamond', 'heun', 0.01, 3],
+  ];
+  for (const [scene, method, dt, duration] of cases) {
+    const out = spawnSync(cli, ['run', scene, '--integrator', method, '--dt', String(dt), '--duration', String(duration), '--json'], { encoding: 'utf8' });
+    assert.ok(out.status === 0 || out.status === 3, `softstep run ${scene}: exit ${out.status}: ${out.stderr}`);
+    const want = JSON.parse(out.stdout);
+    const got = await page.evaluate(
+      ({ scene, method, dt, duration }) => {
+        const sim = window.softstep.engine.Sim.fromPreset(scene);
+        sim.setMethod(method);
+        const end = sim.time() + duration;
+        while (sim.time() < end - 1e-12 * Math.max(dt, Math.abs(end))) {
+          if (!sim.step(Math.min(dt, end - sim.time()))) break;
+        }
+        const r = { hash: sim.stateHash(), steps: sim.steps(), exploded: sim.exploded() };
+        sim.free();
+        return r;
+      },
+      { scene, method, dt, duration },
+    );
+    assert.equal(got.steps, want.steps, `${scene}/${method}: steps`);
+    assert.equal(got.hash, want.state_hash, `${scene}/${method}: wasm ${got.hash} vs CLI ${want.state_hash}`);
+  }
   await page.close();
 });

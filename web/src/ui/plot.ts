@@ -60,7 +60,7 @@ export class Plot {
       hi += 0.5 * Math.max(1e-12, Math.abs(hi));
       lo -= 0.5 * Math.max(1e-12, Math.abs(lo));
     }
-    const top = 16;
+    const top = 26;
     const bottom = h - 4;
     const y = (v: number) => bottom - ((v - lo) / (hi - lo)) * (bottom - top);
     // Earlier series are drawn wider, so a curve hidden under a later one still shows as an edge.
@@ -84,8 +84,8 @@ export class Plot {
     });
     ctx.fillStyle = '#9aa3b2';
     const fmt = (v: number) => (Math.abs(v) >= 1e4 || (Math.abs(v) < 1e-2 && v !== 0) ? v.toExponential(2) : v.toFixed(3));
-    ctx.fillText(`${fmt(hi)} ${this.unit}`, w - 90, 11);
-    ctx.fillText(`${fmt(lo)}`, w - 90, h - 6);
+    ctx.fillText(`${fmt(hi)} ${this.unit}`, 4, 23);
+    ctx.fillText(`${fmt(lo)}`, 4, h - 5);
     let lx = 4 + ctx.measureText(this.title).width + 8;
     for (const s of this.series) {
       ctx.fillStyle = s.color;
