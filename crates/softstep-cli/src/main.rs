@@ -38,6 +38,8 @@ enum Command {
     Import(commands::import::Args),
     /// Measure spring evaluations per second on a scene.
     Bench(commands::bench::Args),
+    /// Serve the browser sandbox (web/dist) on http://127.0.0.1:8080.
+    Serve(commands::serve::Args),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Scene(args) => commands::scenes::show(args),
         Command::Import(args) => commands::import::main(args),
         Command::Bench(args) => commands::bench::main(args),
+        Command::Serve(args) => commands::serve::main(args),
     };
     match result {
         Ok(code) => code,

@@ -5,3 +5,4 @@ pub mod diagnose;
 pub mod import;
 pub mod run;
 pub mod scenes;
+pub mod serve;
