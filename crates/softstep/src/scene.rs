@@ -252,12 +252,15 @@ impl Scene {
         if text.trim().is_empty() {
             return Err(SceneError::new(origin, "", "is empty: expected a softstep-scene/1 JSON object"));
         }
+        if !text.trim_start().starts_with('{') {
+            return Err(SceneError::new(origin, "", "is not a JSON object: a scene starts with `{`"));
+        }
         let mut de = serde_json::Deserializer::from_str(text);
         let scene: Scene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             let where_ = format!("line {} column {}", inner.line(), inner.column());
-            let path = if path == "." { String::new() } else { path };
+            let path = if path == "." || path == "?" { String::new() } else { path };
             SceneError::new(origin, path, format!("{} ({where_})", strip_position(&inner.to_string())))
         })?;
         de.end()

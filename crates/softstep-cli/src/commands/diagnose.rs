@@ -18,6 +18,7 @@ const BISECTIONS: u32 = 8;
 
 /// Arguments of `softstep diagnose`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Scene file or preset name.
     pub scene: String,

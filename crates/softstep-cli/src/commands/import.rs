@@ -46,6 +46,7 @@ impl FromStr for Connect {
 
 /// Arguments of `softstep import`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The OBJ file.
     pub file: PathBuf,

@@ -16,6 +16,7 @@ use crate::{hull, load};
 
 /// Arguments of `softstep run`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Scene file or preset name.
     pub scene: String,

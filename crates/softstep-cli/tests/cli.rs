@@ -1,0 +1,316 @@
+//! The command line end to end: reports, verdicts, exit codes, and bad input named by file and
+//! field — what the physics did must reach the user intact, and a bad file must never start a run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn softstep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_softstep")).args(args).output().expect("softstep runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
+}
+
+fn temp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+/// Asserts exit 2, no panic, and a message containing every piece.
+fn bad_input(o: &Output, pieces: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "exit code for: {err}");
+    assert!(!err.contains("panicked") && !err.contains("RUST_BACKTRACE"), "panic: {err}");
+    for p in pieces {
+        assert!(err.contains(p), "`{p}` missing from: {err}");
+    }
+}
+
+fn files_in(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect()
+}
+
+#[test]
+fn run_reports_every_field_and_exits_0_when_stable() {
+    let o = softstep(&["run", "box-good", "--integrator", "rk4", "--duration", "20", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r = json(&o);
+    for key in [
+        "scene",
+        "integrator",
+        "dt",
+        "duration",
+        "steps",
+        "force_evaluations",
+        "exploded",
+        "exploded_at",
+        "reason",
+        "energy",
+        "max_stretch",
+        "hull_volume",
+        "wall_seconds",
+        "state_hash",
+    ] {
+        assert!(r.get(key).is_some(), "report lacks {key}: {r}");
+    }
+    assert_eq!(r["steps"], 2000);
+    assert_eq!(r["force_evaluations"].as_u64().unwrap() % 4, 0, "RK4: four evaluations a step");
+    assert_eq!(r["exploded"], false);
+    assert!(r["exploded_at"].is_null());
+    for key in ["initial", "final", "max", "dissipated", "external_work"] {
+        assert!(r["energy"][key].is_number(), "energy.{key}");
+    }
+    assert!((r["hull_volume"]["initial"].as_f64().unwrap() - 16.0).abs() < 1e-9, "4×2×2 brick");
+    assert_eq!(r["state_hash"].as_str().unwrap().len(), 16);
+}
+
+#[test]
+fn the_same_run_gives_the_same_state_hash() {
+    let a = json(&softstep(&["run", "diamond", "--duration", "30", "--json"]));
+    let b = json(&softstep(&["run", "diamond", "--duration", "30", "--json"]));
+    assert_eq!(a["state_hash"], b["state_hash"]);
+    let c = json(&softstep(&["run", "diamond", "--duration", "30", "--integrator", "rk4", "--json"]));
+    assert_ne!(a["state_hash"], c["state_hash"]);
+}
+
+#[test]
+fn an_explosion_exits_3_with_the_report_still_printed() {
+    let o = softstep(&[
+        "run",
+        "gona-blow",
+        "--integrator",
+        "euler",
+        "--dt",
+        "0.01",
+        "--duration",
+        "100",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let r = json(&o);
+    assert_eq!(r["exploded"], true);
+    let t = r["exploded_at"].as_f64().unwrap();
+    assert!(t > 8.0 && t < 100.0, "exploded at {t}");
+    assert!(r["reason"].as_str().unwrap().contains("energy"), "{}", r["reason"]);
+}
+
+#[test]
+fn diagnose_finds_gona_blows_instability_and_its_largest_stable_step() {
+    let o = softstep(&[
+        "diagnose",
+        "gona-blow",
+        "--integrator",
+        "euler",
+        "--dt",
+        "0.01",
+        "--duration",
+        "100",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let d = json(&o);
+    assert_eq!(d["verdict"], "numerical-instability");
+    let h = d["largest_stable_step"].as_f64().unwrap();
+    assert!(h > 0.005 && h < 0.01, "largest stable step {h}");
+    let stable = json(&softstep(&[
+        "diagnose",
+        "box-good",
+        "--integrator",
+        "euler",
+        "--dt",
+        "0.01",
+        "--duration",
+        "50",
+        "--json",
+    ]));
+    assert_eq!(stable["verdict"], "stable");
+}
+
+#[test]
+fn box_bad_collapses_flat_while_box_good_keeps_its_volume() {
+    let dir = temp();
+    let ratio = |name: &str| {
+        let scene = stdout(&softstep(&["scene", name]));
+        let mut v: serde_json::Value = serde_json::from_str(&scene).unwrap();
+        v["particles"][0]["velocity"] = serde_json::json!([0.0, 1.5, 1.0]);
+        v["particles"][7]["velocity"] = serde_json::json!([-1.0, -1.5, 0.0]);
+        let path = dir.path().join(format!("{name}-kicked.json"));
+        std::fs::write(&path, v.to_string()).unwrap();
+        let r = json(&softstep(&[
+            "run",
+            path.to_str().unwrap(),
+            "--integrator",
+            "rk4",
+            "--duration",
+            "100",
+            "--json",
+        ]));
+        assert_eq!(r["exploded"], false);
+        r["hull_volume"]["final"].as_f64().unwrap() / r["hull_volume"]["initial"].as_f64().unwrap()
+    };
+    let (bad, good) = (ratio("box-bad"), ratio("box-good"));
+    assert!(bad < 0.2, "box-bad hull kept {bad}");
+    assert!(good > 0.9, "box-good hull kept {good}");
+}
+
+#[test]
+fn run_writes_the_trajectory_and_the_final_state() {
+    let dir = temp();
+    let csv = dir.path().join("t.csv");
+    let fin = dir.path().join("final.json");
+    let o = softstep(&[
+        "run",
+        "box-good",
+        "--duration",
+        "2",
+        "--every",
+        "0.5",
+        "--out",
+        csv.to_str().unwrap(),
+        "--save-final",
+        fin.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0].split(',').count(), 1 + 8 * 6 + 6, "time, 8 × (x y z vx vy vz), 6 energy columns");
+    let times: Vec<f64> = lines[1..].iter().map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert_eq!(times.len(), 5, "samples at 0, 0.5, 1, 1.5, 2: {times:?}");
+    assert!(!text.contains("NaN") && !text.contains("inf"));
+    // The saved state continues the run exactly where it stopped.
+    let report = json(&o);
+    let again = json(&softstep(&["run", fin.to_str().unwrap(), "--duration", "1e-9", "--json"]));
+    assert_eq!(again["hull_volume"]["initial"], report["hull_volume"]["final"]);
+    assert_eq!(files_in(dir.path()).len(), 2, "no temporary files left: {:?}", files_in(dir.path()));
+}
+
+#[test]
+fn bad_scene_files_exit_2_naming_the_file_and_the_field() {
+    let dir = temp();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let good = stdout(&softstep(&["scene", "box-good"]));
+    let cases = [
+        ("empty.json", String::new(), "empty"),
+        ("broken.json", "{\"format\":".to_string(), "EOF"),
+        ("index.json", good.replacen("\"b\":1,", "\"b\":99,", 1), "springs[0].b"),
+        ("same.json", good.replacen("\"b\":1,", "\"b\":0,", 1), "springs[0].b"),
+        ("typo.json", good.replacen("\"damping\"", "\"dampng\"", 1), "springs[0].dampng"),
+        ("mass.json", good.replacen("\"mass\":1.0", "\"mass\":-1", 1), "particles[0].mass"),
+        ("stiff.json", good.replacen("\"stiffness\":5.0", "\"stiffness\":-5", 1), "springs[0].stiffness"),
+        ("drag.json", good.replacen("\"drag\":0.04", "\"drag\":-1", 1), "environment.drag"),
+        (
+            "rest.json",
+            good.replacen("\"restitution\":0.8", "\"restitution\":2", 1),
+            "environment.restitution",
+        ),
+        ("box.json", good.replacen("\"box\":[15.0", "\"box\":[0", 1), "environment.box[0]"),
+        ("step.json", good.replacen("\"max_step\":0.01", "\"max_step\":0", 1), "simulation.max_step"),
+        (
+            "method.json",
+            good.replacen("\"integrator\":\"euler\"", "\"integrator\":\"leapfrog\"", 1),
+            "simulation.integrator",
+        ),
+    ];
+    for (name, text, field) in cases {
+        assert_ne!(text, good, "{name}: the replacement must change the scene");
+        let path = write(name, &text);
+        let out = dir.path().join(format!("{name}.csv"));
+        let o = softstep(&["run", &path, "--out", out.to_str().unwrap()]);
+        bad_input(&o, &[&path, field]);
+        assert!(!out.exists(), "{name}: a failed run left {}", out.display());
+    }
+    assert!(
+        files_in(dir.path()).iter().all(|p| p.extension().is_some_and(|e| e == "json")),
+        "no partial output"
+    );
+}
+
+#[test]
+fn bad_arguments_exit_2_with_a_clear_message() {
+    bad_input(&softstep(&["run", "no-such-preset"]), &["no-such-preset", "presets"]);
+    bad_input(&softstep(&["run", "/no/such/file.json"]), &["/no/such/file.json", "no such file"]);
+    bad_input(&softstep(&["run", "/tmp"]), &["/tmp", "directory"]);
+    bad_input(&softstep(&["run", "box-good", "--integrator", "leapfrog"]), &["leapfrog", "--integrator"]);
+    bad_input(&softstep(&["run", "box-good", "--dt", "-1"]), &["--dt", "positive"]);
+    bad_input(&softstep(&["run", "box-good", "--dt", "nan"]), &["--dt"]);
+    bad_input(&softstep(&["run", "box-good", "--duration", "0"]), &["--duration", "positive"]);
+    bad_input(&softstep(&["run", "box-good", "--out", "/no/such/dir/t.csv"]), &["/no/such/dir/t.csv"]);
+    bad_input(&softstep(&["scene", "jello-999"]), &["jello-999"]);
+    bad_input(&softstep(&["import", "/no/such.obj"]), &["/no/such.obj"]);
+}
+
+#[test]
+fn import_turns_obj_vertices_into_a_connected_scene() {
+    let dir = temp();
+    let obj = dir.path().join("cube.obj");
+    let mut text = String::new();
+    for c in 0..8 {
+        let s = |bit: i32| if c & bit != 0 { 1.0 } else { -1.0 };
+        text.push_str(&format!("v {} {} {}\n", s(1), s(2), s(4)));
+    }
+    text.push_str("f 1 2 4 3\nf 5 6 8 7\n");
+    std::fs::write(&obj, text).unwrap();
+    let out = dir.path().join("cube.json");
+    let o = softstep(&[
+        "import",
+        obj.to_str().unwrap(),
+        "--connect",
+        "k-nearest=3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let scene: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(scene["particles"].as_array().unwrap().len(), 8);
+    assert_eq!(scene["springs"].as_array().unwrap().len(), 12, "each cube corner's 3 nearest are its edges");
+    let edges = json(&softstep(&["run", out.to_str().unwrap(), "--duration", "1", "--json"]));
+    assert_eq!(edges["exploded"], false);
+    let by_faces = stdout(&softstep(&["import", obj.to_str().unwrap()]));
+    let v: serde_json::Value = serde_json::from_str(&by_faces).unwrap();
+    assert_eq!(v["springs"].as_array().unwrap().len(), 10, "two quads, triangulated: 2 × 5 edges");
+    bad_input(&softstep(&["import", obj.to_str().unwrap(), "--connect", "k-nearest=0"]), &["k-nearest"]);
+}
+
+#[test]
+fn scenes_lists_every_preset_and_scene_prints_one() {
+    let list = stdout(&softstep(&["scenes"]));
+    for name in [
+        "box-bad",
+        "box-good",
+        "gona-blow",
+        "gona-blow-2",
+        "diamond",
+        "jello-N",
+        "cloth-N",
+        "rope-N",
+        "pendulum",
+        "drag",
+    ] {
+        assert!(list.contains(name), "{name} missing from: {list}");
+    }
+    let s: serde_json::Value = serde_json::from_str(&stdout(&softstep(&["scene", "jello-3"]))).unwrap();
+    assert_eq!(s["format"], "softstep-scene/1");
+    assert_eq!(s["particles"].as_array().unwrap().len(), 27);
+}
+
+#[test]
+fn bench_reports_spring_evaluations_per_second() {
+    let o = softstep(&["bench", "--scene", "jello-5", "--steps", "20", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let b = json(&o);
+    assert!(b["spring_evals_per_second"].as_f64().unwrap() > 0.0);
+    assert_eq!(b["force_evaluations"], 80, "20 RK4 steps");
+}

@@ -1,0 +1,78 @@
+//! The world box: no particle ever ends a step outside it, bounces lose energy by restitution,
+//! and resting particles neither tunnel nor stick.
+
+mod common;
+
+use proptest::prelude::*;
+use softstep::Method;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+    /// Fast random throws, any method: every step ends with every particle inside the box.
+    #[test]
+    fn no_particle_ends_a_step_outside_the_box(
+        vs in proptest::collection::vec(-40.0f64..40.0, 24),
+        method_index in 0usize..6,
+        restitution in 0.0f64..1.0,
+    ) {
+        let methods = [Method::Euler, Method::SymplecticEuler, Method::Verlet, Method::Midpoint, Method::Heun, Method::Rk4];
+        let mut scene = common::scene("box-good");
+        scene.environment.restitution = restitution;
+        scene.simulation.energy_tolerance = 1e9;
+        for (i, p) in scene.particles.iter_mut().enumerate() {
+            p.velocity = [vs[3 * i], vs[3 * i + 1], vs[3 * i + 2]];
+        }
+        let mut w = common::world(&scene, methods[method_index]);
+        let half = 7.5;
+        for _ in 0..300 {
+            if w.step(0.01).is_err() {
+                break;
+            }
+            for x in w.state().x() {
+                prop_assert!(x.abs().max_element() <= half, "particle at {x} outside ±{half}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_bounce_reverses_the_normal_velocity_scaled_by_restitution() {
+    // One free particle dropped straight down, no drag: it must come back up to e² of its height.
+    let mut s = common::scene("drag");
+    s.environment.drag = 0.0;
+    s.environment.gravity = [0.0, -9.81, 0.0];
+    s.environment.restitution = 0.5;
+    s.environment.world_box = Some([4.0, 4.0, 4.0]);
+    s.particles[0].velocity = [0.0; 3];
+    s.particles[0].position = [0.0, 1.0, 0.0]; // 3 m above the floor at y = −2
+    let mut w = common::world(&s, Method::Rk4);
+    let mut peak_after = f64::NEG_INFINITY;
+    let mut bounced = false;
+    for _ in 0..3000 {
+        w.step(1e-3).unwrap();
+        let v = w.state().v()[0].y;
+        if v > 0.0 {
+            bounced = true;
+        }
+        if bounced {
+            peak_after = peak_after.max(w.state().x()[0].y);
+        }
+        if bounced && v < 0.0 {
+            break;
+        }
+    }
+    // Height above the floor after the bounce: e² × 3 m = 0.75 m.
+    let rebound = peak_after + 2.0;
+    assert!((rebound - 0.75).abs() < 0.01, "rebound height {rebound}, expected 0.75");
+    assert!(w.audit().dissipated_restitution > 0.0);
+}
+
+#[test]
+fn a_resting_brick_stays_on_the_floor_without_sinking_or_sticking() {
+    let mut w = common::world(&common::scene("box-good"), Method::Rk4);
+    assert_eq!(common::run(&mut w, 0.01, 60.0), None);
+    let min_y = w.state().x().iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+    assert!(min_y >= -7.5 && min_y < -7.4, "bottom at {min_y}: resting on the floor at −7.5");
+    let speed = w.state().v().iter().map(|v| v.length()).fold(0.0, f64::max);
+    assert!(speed < 0.05, "settled, fastest particle {speed} m/s");
+}
