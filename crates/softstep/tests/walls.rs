@@ -72,7 +72,7 @@ fn a_resting_brick_stays_on_the_floor_without_sinking_or_sticking() {
     let mut w = common::world(&common::scene("box-good"), Method::Rk4);
     assert_eq!(common::run(&mut w, 0.01, 60.0), None);
     let min_y = w.state().x().iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
-    assert!(min_y >= -7.5 && min_y < -7.4, "bottom at {min_y}: resting on the floor at −7.5");
+    assert!((-7.5..-7.4).contains(&min_y), "bottom at {min_y}: resting on the floor at −7.5");
     let speed = w.state().v().iter().map(|v| v.length()).fold(0.0, f64::max);
     assert!(speed < 0.05, "settled, fastest particle {speed} m/s");
 }
