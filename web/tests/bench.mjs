@@ -11,34 +11,40 @@ const STEPS = 10;
 const H = 0.001;
 const FRAMES = Number(process.argv[2] ?? 200);
 const LIVE_SECONDS = Number(process.argv[3] ?? 8);
+/** Native and wasm alternate this many times; each side's best round counts (the machine is shared). */
+const ROUNDS = Number(process.argv[4] ?? 3);
 
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
-
-const native = JSON.parse(
-  execFileSync(process.env.NATIVE_BENCH, [SCENE, METHOD, String(STEPS), String(H), String(FRAMES)], { encoding: 'utf8' }),
-);
 
 const server = await serve();
 const context = await launch();
 try {
   const page = await open(context, server.url, 'preset=drag');
-  const wasm = await page.evaluate(
-    ({ SCENE, METHOD, STEPS, H, FRAMES }) => {
-      const sim = window.softstep.engine.Sim.fromPreset(SCENE);
-      sim.setMethod(METHOD);
-      const times = [];
-      for (let f = 0; f < FRAMES; f++) {
-        const t0 = performance.now();
-        for (let k = 0; k < STEPS; k++) if (!sim.step(H)) break;
-        times.push(performance.now() - t0);
-      }
-      const out = { times, hash: sim.stateHash() };
-      sim.free();
-      return out;
-    },
-    { SCENE, METHOD, STEPS, H, FRAMES },
-  );
+  await page.evaluate(() => (window.softstep.app.halted = true));
+  const rounds = [];
+  for (let round = 0; round < ROUNDS; round++) {
+    const native = JSON.parse(
+      execFileSync(process.env.NATIVE_BENCH, [SCENE, METHOD, String(STEPS), String(H), String(FRAMES)], { encoding: 'utf8' }),
+    );
+    const wasm = await page.evaluate(
+      ({ SCENE, METHOD, STEPS, H, FRAMES }) => {
+        const sim = window.softstep.engine.Sim.fromPreset(SCENE);
+        sim.setMethod(METHOD);
+        const times = [];
+        for (let f = 0; f < FRAMES; f++) {
+          const t0 = performance.now();
+          for (let k = 0; k < STEPS; k++) if (!sim.step(H)) break;
+          times.push(performance.now() - t0);
+        }
+        const out = { times, hash: sim.stateHash() };
+        sim.free();
+        return out;
+      },
+      { SCENE, METHOD, STEPS, H, FRAMES },
+    );
+    rounds.push({ native, wasm });
+  }
   await page.close();
 
   // The live page: the sandbox's own loop, 10 steps a frame, budget lifted so it measures the work.
@@ -62,14 +68,21 @@ try {
   const liveFps = liveOut.frames / ((liveOut.now - start.t) / 1000);
   const freeFall = Math.min(90, FRAMES); // before the lattice reaches the floor (≈ 1 s)
 
+  const best = (f) => Math.min(...rounds.map(f));
+  const nativeMedian = best((r) => r.native.ms_per_frame_median);
+  const nativeMean = best((r) => r.native.ms_per_frame_mean);
+  const wasmMedian = best((r) => median(r.wasm.times));
+  const wasmMean = best((r) => mean(r.wasm.times));
+  const wasmFreeFall = best((r) => median(r.wasm.times.slice(0, freeFall)));
   const report = {
+    rounds: ROUNDS,
     work: `${SCENE}, ${METHOD}, ${STEPS} steps of ${H} s per frame, ${FRAMES} frames from the start`,
-    native_ms_per_frame: { median: native.ms_per_frame_median, mean: native.ms_per_frame_mean },
-    wasm_ms_per_frame: { median: median(wasm.times), mean: mean(wasm.times) },
-    wasm_free_fall_ms_per_frame_median: median(wasm.times.slice(0, freeFall)),
-    wasm_speed_vs_native_median: native.ms_per_frame_median / median(wasm.times),
-    wasm_speed_vs_native_mean: native.ms_per_frame_mean / mean(wasm.times),
-    same_state_hash: native.state_hash === wasm.hash,
+    native_ms_per_frame: { median: nativeMedian, mean: nativeMean },
+    wasm_ms_per_frame: { median: wasmMedian, mean: wasmMean },
+    wasm_free_fall_ms_per_frame_median: wasmFreeFall,
+    wasm_speed_vs_native_median: nativeMedian / wasmMedian,
+    wasm_speed_vs_native_mean: nativeMean / wasmMean,
+    same_state_hash: rounds.every((r) => r.native.state_hash === r.wasm.hash),
     page_sim_ms_per_frame: { median: median(liveOut.ms), mean: mean(liveOut.ms), frames: liveOut.ms.length },
     page_fps_headless_software: liveFps,
     page_simulated_seconds: liveOut.t,

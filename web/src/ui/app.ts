@@ -148,8 +148,12 @@ export class App {
 
   // ---- the frame -----------------------------------------------------------------------
 
+  /** Stops the frame loop for good (benchmarks measure the engine alone, with the page idle). */
+  halted = false;
+
   start(): void {
     const frame = (now: number) => {
+      if (this.halted) return;
       this.frame(now);
       requestAnimationFrame(frame);
     };
