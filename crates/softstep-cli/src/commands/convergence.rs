@@ -1,0 +1,80 @@
+//! `softstep convergence SCENE --integrator NAME`: the error at the final time against the step
+//! size, and the fitted order (log–log slope), for one method on one scene.
+//!
+//! The study integrates the scene's forces alone (walls are ignored, so pick a scene whose
+//! particles never reach one, like `pendulum`) against a Bulirsch–Stoer reference at tolerance
+//! 1e-14. Adaptive methods run at fixed steps: their formula's own order is measured.
+
+use std::process::ExitCode;
+
+use serde::Serialize;
+use softstep::lab::convergence::ConvergencePoint;
+use softstep::lab::figures::{convergence_steps, scene_convergence};
+use softstep::Method;
+
+use crate::error::{positive_seconds, CliError, CliResult};
+use crate::load;
+
+/// Arguments of `softstep convergence`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file or preset name (collision-free: walls are ignored).
+    pub scene: String,
+    /// Integrator.
+    #[arg(long)]
+    pub integrator: Method,
+    /// Final time, s.
+    #[arg(long, default_value = "2", value_parser = positive_seconds)]
+    pub duration: f64,
+    /// Steps to try, s (comma-separated; default 2⁻⁸…2⁻¹², or 2⁻⁶…2⁻¹⁰ for order ≥ 4).
+    #[arg(long, value_delimiter = ',', value_parser = positive_seconds)]
+    pub steps: Vec<f64>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The `--json` report.
+#[derive(Serialize)]
+pub struct Report {
+    pub scene: String,
+    pub integrator: Method,
+    pub duration: f64,
+    pub nominal_order: u32,
+    pub measured_order: f64,
+    pub points: Vec<ConvergencePoint>,
+}
+
+/// Runs the command.
+pub fn main(args: Args) -> CliResult {
+    let loaded = load::scene(&args.scene)?;
+    loaded.scene.build(&loaded.origin)?;
+    let steps = if args.steps.is_empty() { convergence_steps(args.integrator) } else { args.steps.clone() };
+    if steps.len() < 2 {
+        return Err(CliError::Input("--steps: give at least two steps to fit a slope".into()));
+    }
+    let m = scene_convergence(&loaded.scene, args.integrator, args.duration, &steps)
+        .map_err(|e| CliError::Input(format!("--integrator {}: {e}", args.integrator)))?;
+    let report = Report {
+        scene: loaded.scene.name.clone(),
+        integrator: args.integrator,
+        duration: args.duration,
+        nominal_order: m.order,
+        measured_order: m.slope,
+        points: m.points,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+    } else {
+        println!(
+            "{} on {} to t = {} s (walls ignored; reference: bulirsch-stoer at 1e-14)",
+            report.integrator, report.scene, report.duration
+        );
+        println!("{:>12} {:>14} {:>12}", "h (s)", "error", "evaluations");
+        for p in &report.points {
+            println!("{:>12.6e} {:>14.6e} {:>12}", p.h, p.error, p.evaluations);
+        }
+        println!("measured order {:.3} (nominal {})", report.measured_order, report.nominal_order);
+    }
+    Ok(ExitCode::SUCCESS)
+}

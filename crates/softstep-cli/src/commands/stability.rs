@@ -1,0 +1,74 @@
+//! `softstep stability --integrator NAME`: the largest stable step of a method on three linear
+//! test problems of unit rate, by bisection (5000 steps; unstable = |y| grows 1000-fold), next to
+//! the theory: the negative real axis (`v' = −v`, h·λ), the undamped oscillator (`x'' = −x`, h·ω)
+//! and a damped one (`x'' = −x − 2ζx'`, ζ = 0.2). Adaptive methods run at fixed steps (the limit
+//! of their formula). "unbounded" means stable up to h·ω = 100 (A-stable methods).
+
+use std::process::ExitCode;
+
+use serde::Serialize;
+use softstep::lab::figures::{method_stability, DAMPING_RATIO, STABILITY_CAP};
+use softstep::Method;
+
+use crate::error::CliResult;
+
+/// Arguments of `softstep stability`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Integrator.
+    #[arg(long)]
+    pub integrator: Method,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One test problem's numbers.
+#[derive(Serialize)]
+pub struct Limit {
+    pub problem: &'static str,
+    /// Largest stable h·|λ|; null: unbounded (stable up to `cap`).
+    pub measured: Option<f64>,
+    /// Theory, where known; null otherwise.
+    pub theory: Option<f64>,
+}
+
+/// The `--json` report.
+#[derive(Serialize)]
+pub struct Report {
+    pub integrator: Method,
+    pub cap: f64,
+    pub damping_ratio: f64,
+    pub limits: Vec<Limit>,
+}
+
+/// Runs the command.
+pub fn main(args: Args) -> CliResult {
+    let s = method_stability(args.integrator);
+    let report = Report {
+        integrator: args.integrator,
+        cap: STABILITY_CAP,
+        damping_ratio: DAMPING_RATIO,
+        limits: vec![
+            Limit { problem: "real-axis", measured: s.real_axis, theory: s.real_axis_theory },
+            Limit { problem: "undamped", measured: s.undamped, theory: s.undamped_theory },
+            Limit { problem: "damped", measured: s.damped, theory: s.damped_theory },
+        ],
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+    } else {
+        let show = |v: Option<f64>| v.map_or_else(|| "unbounded".to_string(), |x| format!("{x:.4}"));
+        println!("{}: largest stable h·|λ| (bisection, 5000 steps)", report.integrator);
+        for l in &report.limits {
+            let problem = match l.problem {
+                "real-axis" => "real axis (v' = −v)".to_string(),
+                "undamped" => "undamped oscillator (x'' = −x)".to_string(),
+                _ => format!("damped oscillator (ζ = {DAMPING_RATIO})"),
+            };
+            let theory = l.theory.map_or_else(|| "—".to_string(), |x| format!("{x:.4}"));
+            println!("  {problem:<34} measured {:>10}   theory {theory:>8}", show(l.measured));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,196 @@
+//! The laboratory's commands show what they claim: every figure is written as non-empty SVG and
+//! PNG, and its `--json` data bear out its title — Euler on dv/dt = −kd v decays monotonically at
+//! h·kd = 0.5, overshoots zero at 1.5 and grows at 2.5; fitted convergence slopes match the
+//! orders; measured stability limits match theory; explicit Euler is the one that explodes on
+//! gona-blow; tighter tolerances buy smaller errors. `convergence`, `stability` and
+//! `run --rtol/--atol` report their numbers.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn softstep(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_softstep")).args(args).output().expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn json(args: &[&str]) -> Value {
+    let (code, out, err) = softstep(args);
+    assert_eq!(code, 0, "softstep {args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("softstep {args:?}: bad JSON ({e}): {out}"))
+}
+
+fn series(v: &Value) -> Vec<(f64, f64)> {
+    v.as_array().unwrap().iter().map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap())).collect()
+}
+
+#[test]
+fn every_figure_is_written_and_its_data_show_what_its_title_claims() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("figs");
+    let v = json(&["figures", "--out", out.to_str().unwrap(), "--json"]);
+    let figs = v["figures"].as_array().unwrap();
+    let names: Vec<&str> = figs.iter().map(|f| f["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "fig1-decent",
+            "fig2-overshoot",
+            "fig3-kaboom",
+            "convergence",
+            "stability",
+            "energy",
+            "work-precision"
+        ]
+    );
+    for f in figs {
+        for key in ["svg", "png"] {
+            let path = f[key].as_str().unwrap();
+            let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+            assert!(bytes.len() > 1000, "{path} is too small ({} bytes)", bytes.len());
+            if key == "png" {
+                assert_eq!(&bytes[1..4], b"PNG", "{path} is not a PNG");
+            } else {
+                let text = String::from_utf8(bytes).unwrap();
+                assert!(text.contains("<svg"), "{path} is not an SVG");
+                let title = f["title"].as_str().unwrap();
+                let words = title.split(':').next().unwrap();
+                assert!(text.contains(words), "{path} lacks its title `{words}`");
+            }
+        }
+        assert!(!f["title"].as_str().unwrap().is_empty());
+    }
+    let data = |name: &str| &figs.iter().find(|f| f["name"] == name).unwrap()["data"];
+
+    // The column's figures.
+    let euler =
+        |name: &str| series(&data(name)["euler"]["points"]).into_iter().map(|p| p.1).collect::<Vec<_>>();
+    let e1 = euler("fig1-decent");
+    assert!(
+        e1.windows(2).all(|w| w[1] < w[0] && w[1] > 0.0),
+        "fig1: decays monotonically, stays positive: {e1:?}"
+    );
+    let e2 = euler("fig2-overshoot");
+    assert!(e2.iter().any(|&v| v < 0.0), "fig2: overshoots zero: {e2:?}");
+    assert!(e2.windows(2).all(|w| w[1].abs() < w[0].abs()), "fig2: still decays in magnitude: {e2:?}");
+    let e3 = euler("fig3-kaboom");
+    assert!(e3.windows(2).all(|w| w[1].abs() > w[0].abs()), "fig3: grows in magnitude: {e3:?}");
+    let exact = series(&data("fig3-kaboom")["exact"]["points"]);
+    assert!(exact.iter().all(|p| (p.1 - (-p.0).exp()).abs() < 1e-12));
+
+    // Convergence: slopes near the orders of the methods that are in their asymptotic range.
+    for m in data("convergence").as_array().unwrap() {
+        let name = m["method"].as_str().unwrap();
+        let slope = m["slope"].as_f64().unwrap();
+        let order = m["order"].as_f64().unwrap();
+        if ["euler", "symplectic-euler", "verlet", "midpoint", "heun", "rk4", "implicit-midpoint"]
+            .contains(&name)
+        {
+            assert!((slope - order).abs() <= 0.15, "{name}: slope {slope} vs order {order}");
+        }
+        assert!(slope > order - 0.5, "{name}: slope {slope} far below order {order}");
+    }
+
+    // Stability: measured against theory.
+    for m in data("stability").as_array().unwrap() {
+        let name = m["method"].as_str().unwrap();
+        for (measured, theory) in [("undamped", "undamped_theory"), ("damped", "damped_theory")] {
+            if let (Some(a), Some(b)) = (m[measured].as_f64(), m[theory].as_f64()) {
+                if b > 0.5 {
+                    assert!((a - b).abs() / b < 0.02, "{name} {measured}: {a} vs theory {b}");
+                }
+            }
+        }
+        if name.starts_with("implicit") {
+            assert!(m["undamped"].is_null() && m["damped"].is_null(), "{name} is A-stable");
+        }
+    }
+
+    // Energy: explicit Euler explodes, the others do not; implicit Euler never gains energy.
+    for t in data("energy").as_array().unwrap() {
+        let name = t["method"].as_str().unwrap();
+        assert_eq!(t["exploded_at"].is_null(), name != "euler", "{name}: exploded_at {}", t["exploded_at"]);
+        if name == "implicit-euler" {
+            let e = series(&t["energy"]);
+            assert!(e.windows(2).all(|w| w[1].1 <= w[0].1 + 1e-9), "implicit-euler gained energy");
+        }
+    }
+
+    // Work–precision: Dormand–Prince's error falls as its tolerance tightens.
+    let dp =
+        data("work-precision").as_array().unwrap().iter().find(|m| m["method"] == "dormand-prince").unwrap();
+    let errs: Vec<f64> =
+        dp["points"].as_array().unwrap().iter().map(|p| p["error"].as_f64().unwrap()).collect();
+    assert!(errs.windows(2).all(|w| w[1] < w[0]), "dormand-prince errors {errs:?}");
+}
+
+#[test]
+fn stability_and_convergence_commands_print_measured_numbers() {
+    let v = json(&["stability", "--integrator", "euler", "--json"]);
+    let real = &v["limits"][0];
+    assert_eq!(real["problem"], "real-axis");
+    assert!((real["measured"].as_f64().unwrap() - 2.0).abs() < 0.04);
+    let (code, text, _) = softstep(&["stability", "--integrator", "rk4"]);
+    assert_eq!(code, 0);
+    assert!(text.contains("2.78") && text.contains("2.82"), "{text}");
+
+    let v = json(&["convergence", "pendulum", "--integrator", "rk4", "--json"]);
+    assert!((v["measured_order"].as_f64().unwrap() - 4.0).abs() < 0.15, "{v}");
+    assert_eq!(v["points"].as_array().unwrap().len(), 5);
+    let (code, _, err) = softstep(&["convergence", "pendulum", "--integrator", "nope"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn run_reports_accepted_and_rejected_steps_and_the_step_range() {
+    let loose = json(&[
+        "run",
+        "pendulum",
+        "--integrator",
+        "dormand-prince",
+        "--dt",
+        "0.1",
+        "--duration",
+        "2",
+        "--rtol",
+        "1e-3",
+        "--atol",
+        "1e-6",
+        "--json",
+    ]);
+    let tight = json(&[
+        "run",
+        "pendulum",
+        "--integrator",
+        "dormand-prince",
+        "--dt",
+        "0.1",
+        "--duration",
+        "2",
+        "--rtol",
+        "1e-9",
+        "--atol",
+        "1e-12",
+        "--json",
+    ]);
+    for r in [&loose, &tight] {
+        assert_eq!(r["steps"].as_u64().unwrap(), 20);
+        assert!(r["accepted_steps"].as_u64().unwrap() >= 20);
+        assert!(r["rejected_steps"].as_u64().is_some());
+        assert!(
+            r["step_min"].as_f64().unwrap() > 0.0
+                && r["step_min"].as_f64().unwrap() <= r["step_max"].as_f64().unwrap()
+        );
+        assert!(r["step_max"].as_f64().unwrap() <= 0.1 + 1e-12);
+    }
+    assert!(
+        tight["accepted_steps"].as_u64() > loose["accepted_steps"].as_u64(),
+        "a tighter tolerance takes more steps"
+    );
+    let (code, _, err) = softstep(&["run", "pendulum", "--rtol", "-1"]);
+    assert_eq!(code, 2, "{err}");
+}
