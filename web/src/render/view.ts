@@ -139,7 +139,7 @@ export class View {
   private boxKey = '';
 
   constructor(readonly canvas: HTMLCanvasElement) {
-    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: !softwareRenderer(), preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.scene.background = new THREE.Color(BACKGROUND);
     this.camera = new THREE.PerspectiveCamera(45, 1, 0.01, 1000);
@@ -256,5 +256,20 @@ export class View {
     const plane = new THREE.Plane().setFromNormalAndCoplanarPoint(normal, through);
     const hit = new THREE.Vector3();
     return ray.ray.intersectPlane(plane, hit) ? hit : null;
+  }
+}
+
+/** True when WebGL runs on a CPU rasteriser (SwiftShader, llvmpipe): multisampling is then
+ *  dropped, as it costs the simulation the CPU time it needs. */
+export function softwareRenderer(): boolean {
+  try {
+    const gl = document.createElement('canvas').getContext('webgl2') ?? document.createElement('canvas').getContext('webgl');
+    if (!gl) return false;
+    const info = gl.getExtension('WEBGL_debug_renderer_info');
+    const name = String(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+    gl.getExtension('WEBGL_lose_context')?.loseContext();
+    return /swiftshader|llvmpipe|software/i.test(name);
+  } catch {
+    return false;
   }
 }
