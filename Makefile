@@ -1,0 +1,57 @@
+# softstep: the two set-up commands are `make demo` and `make test`.
+.PHONY: demo test check test-rust test-web bench bench-web bench-lab scenes figures showcase setup
+
+CARGO ?= cargo
+SOFTSTEP = target/release/softstep
+PORT ?= 8080
+
+## demo: build the wasm engine and the sandbox page, then serve it on http://127.0.0.1:$(PORT)
+demo: setup
+	scripts/build-web.sh
+	$(CARGO) build --release -p softstep-cli
+	@$(MAKE) --no-print-directory showcase
+	@echo "softstep sandbox: open http://127.0.0.1:$(PORT)/  (Ctrl-C stops the server)"
+	$(SOFTSTEP) serve --port $(PORT)
+
+## showcase: the column's lesson in three lines (gona-blow under euler, midpoint, rk4)
+showcase:
+	@$(CARGO) build -q --release -p softstep-cli
+	@for m in euler midpoint rk4; do \
+	  $(SOFTSTEP) run gona-blow --integrator $$m --dt 0.01 --duration 100 --json > target/showcase-$$m.json; \
+	  python3 -c "import json; r = json.load(open('target/showcase-$$m.json')); \
+print(f\"gona-blow, {r['integrator']:>8} at dt 0.01: \" + (f\"EXPLODES at t = {r['exploded_at']:.2f} s ({r['reason']})\" if r['exploded'] else f\"stable for 100 s, {r['force_evaluations']} force evaluations\"))"; \
+	done
+
+## test: install what the tests need, then formatting, lints, every Rust test and the browser tests
+test: setup check test-rust test-web
+
+setup:
+	scripts/setup.sh
+
+check:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+test-rust:
+	$(CARGO) test --workspace --release
+
+test-web:
+	scripts/test-web.sh
+
+## bench: spring evaluations per second against the C reference (jello-20, RK4), and the ratio
+bench:
+	scripts/bench.sh
+
+## bench-web: jello-10 in headless Chromium against the native engine
+bench-web: setup
+	scripts/bench-web.sh
+
+## bench-lab: dormand-prince against SciPy's RK45 on the Brusselator
+bench-lab:
+	python3 scripts/bench-brusselator.py
+
+## scenes: rewrite scenes/*.json from the built-in presets
+scenes:
+	$(CARGO) build -q --release -p softstep-cli
+	for s in $$($(SOFTSTEP) scenes | sed -n 's/^Kept as files under scenes\/: //p' | tr -d ','); do \
+	  $(SOFTSTEP) scene $$s > scenes/$$s.json; done

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Installs what building and testing softstep needs beyond Rust itself, each only when missing:
+# Debian packages (fontconfig headers and a font for the figures' PNG text, chromium for the
+# browser tests) and the Rust components (rustfmt, clippy). The wasm target, wasm-bindgen-cli and
+# the npm packages are installed by scripts/build-web.sh.
+set -euo pipefail
+
+need=()
+for pkg in pkg-config libfontconfig1-dev fonts-dejavu-core chromium; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
+done
+if [ ${#need[@]} -gt 0 ]; then
+  echo "setup: installing ${need[*]}"
+  if [ "$(id -u)" != 0 ]; then SUDO=sudo; else SUDO=; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
+fi
+for component in rustfmt clippy; do
+  rustup component list --installed 2>/dev/null | grep -q "^$component" || rustup component add "$component"
+done
