@@ -9,7 +9,7 @@
 use glam::DVec3;
 
 use crate::integrate::{ForceJacobian, JacobianMode, Ode, SecondOrder};
-use crate::model::Model;
+use crate::model::{Model, Spring};
 
 /// The mouse spring: pulls selected particles toward a target point.
 #[derive(Clone, Debug, PartialEq)]
@@ -155,51 +155,76 @@ fn spring_forces<const MEASURE: bool>(
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    let n = x.len();
     let springs = model.springs();
     let Some(first) = springs.first() else { return };
     let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
     let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
-    let mut d = [DVec3::ZERO; LANES];
-    let mut dv = [DVec3::ZERO; LANES];
-    let mut len2 = [0.0; LANES];
-    for (g, group) in springs.chunks(LANES).enumerate() {
+    let mut finish = |g: usize, group: &[Spring], lanes: &Lanes| {
         for (l, sp) in group.iter().enumerate() {
-            let (a, b) = (sp.a as usize, sp.b as usize);
-            debug_assert!(a < n && b < n && a != b);
-            // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and
-            // `x`, `v`, `f` all have `n = model.len()` entries (asserted by the caller).
-            unsafe {
-                d[l] = *x.get_unchecked(a) - *x.get_unchecked(b);
-                dv[l] = *v.get_unchecked(a) - *v.get_unchecked(b);
-            }
-            len2[l] = d[l].length_squared();
-        }
-        // A short last group: the unused lanes keep finite values from the previous group.
-        let (len, inv_len) = lengths(len2);
-        for (l, sp) in group.iter().enumerate() {
-            let stretch = len[l] - sp.rest_length;
-            let rate = dv[l].dot(d[l]) * inv_len[l]; // d|d|/dt
-            let force = d[l] * ((sp.stiffness * stretch + sp.damping * rate) * inv_len[l]); // on b
-                                                                                            // SAFETY: as above.
+            let stretch = lanes.len[l] - sp.rest_length;
+            let rate = lanes.dv[l].dot(lanes.d[l]) * lanes.inv_len[l]; // d|d|/dt
+            let force = lanes.d[l] * ((sp.stiffness * stretch + sp.damping * rate) * lanes.inv_len[l]); // on b
+                                                                                                        // SAFETY: as in `Lanes::gather`.
             unsafe { scatter.add(sp, force) };
             if MEASURE {
                 energy += 0.5 * sp.stiffness * stretch * stretch;
                 damping_power += sp.damping * rate * rate;
                 // Compare by multiplication; divide only for a new maximum.
-                if sp.rest_length > 0.0 && len[l] > max_stretch * sp.rest_length {
-                    max_stretch = len[l] / sp.rest_length;
+                if sp.rest_length > 0.0 && lanes.len[l] > max_stretch * sp.rest_length {
+                    max_stretch = lanes.len[l] / sp.rest_length;
                     max_spring = (g * LANES + l) as u32;
                 }
             }
         }
+    };
+    // Software pipelining: group g + 1's gathers, square roots and divisions are issued before
+    // group g's forces are scattered, so their latency overlaps useful work.
+    let mut groups = springs.chunks(LANES).enumerate();
+    let (_, first_group) = groups.next().expect("at least one spring");
+    let mut pending = (0, first_group, Lanes::gather(first_group, x, v));
+    for (g, group) in groups {
+        let next = Lanes::gather(group, x, v);
+        finish(pending.0, pending.1, &pending.2);
+        pending = (g, group, next);
     }
+    finish(pending.0, pending.1, &pending.2);
     scatter.flush();
     if MEASURE {
         totals.spring_energy = energy;
         totals.damping_power = damping_power;
         totals.max_stretch = max_stretch;
         totals.max_stretch_spring = max_spring;
+    }
+}
+
+/// One group of springs ready for their forces: separations, relative velocities, lengths and
+/// inverse lengths.
+struct Lanes {
+    d: [DVec3; LANES],
+    dv: [DVec3; LANES],
+    len: [f64; LANES],
+    inv_len: [f64; LANES],
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn gather(group: &[Spring], x: &[DVec3], v: &[DVec3]) -> Lanes {
+        let mut d = [DVec3::ZERO; LANES];
+        let mut dv = [DVec3::ZERO; LANES];
+        let mut len2 = [1.0; LANES]; // a short last group's unused lanes stay finite
+        for (l, sp) in group.iter().enumerate() {
+            let (a, b) = (sp.a as usize, sp.b as usize);
+            debug_assert!(a < x.len() && b < x.len() && a != b);
+            // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and
+            // `x`, `v`, `f` all have `n = model.len()` entries (asserted by `accelerations`).
+            unsafe {
+                d[l] = *x.get_unchecked(a) - *x.get_unchecked(b);
+                dv[l] = *v.get_unchecked(a) - *v.get_unchecked(b);
+            }
+            len2[l] = d[l].length_squared();
+        }
+        let (len, inv_len) = lengths(len2);
+        Lanes { d, dv, len, inv_len }
     }
 }
 
@@ -266,7 +291,7 @@ impl Scatter {
     /// # Safety
     /// `sp.a` and `sp.b` must be in range for `f`.
     #[inline(always)]
-    unsafe fn add(&mut self, sp: &crate::model::Spring, force: DVec3) {
+    unsafe fn add(&mut self, sp: &Spring, force: DVec3) {
         let a = sp.a as usize;
         if a != self.run_a {
             *self.f.add(self.run_a) += self.run_force;
