@@ -160,6 +160,52 @@ test('selecting two particles and pressing Enter adds a spring between them', as
   await page.close();
 });
 
+test('keys push the selection; mass, pin, unpin, single step and save work', async () => {
+  const page = await open(context, server.url, 'preset=box-good&gravity=0,0,0&userForce=5');
+  await page.waitForTimeout(300);
+  const pair = await farApartPair(page);
+  const i = pair.a;
+  const at = await particleOnScreen(page, i);
+  await page.mouse.click(at.x, at.y);
+  const x0 = await page.evaluate((i) => window.softstep.engine.positions(window.softstep.app.sim)[3 * i], i);
+  await page.keyboard.down('ArrowRight');
+  await page.waitForTimeout(600);
+  await page.keyboard.up('ArrowRight');
+  const x1 = await page.evaluate((i) => window.softstep.engine.positions(window.softstep.app.sim)[3 * i], i);
+  assert.ok(x1 > x0 + 0.2, `ArrowRight pushed particle ${i} along +x: ${x0} → ${x1}`);
+  await page.fill('#mass', '3');
+  await page.click('#setMass');
+  assert.equal(await page.evaluate((i) => window.softstep.app.sim.mass(i), i), 3);
+  await page.click('#pin');
+  assert.equal(await page.evaluate((i) => window.softstep.app.sim.isPinned(i), i), true);
+  const p0 = await page.evaluate((i) => Array.from(window.softstep.engine.positions(window.softstep.app.sim).slice(3 * i, 3 * i + 3)), i);
+  await page.waitForTimeout(400);
+  const p1 = await page.evaluate((i) => Array.from(window.softstep.engine.positions(window.softstep.app.sim).slice(3 * i, 3 * i + 3)), i);
+  assert.deepEqual(p1, p0, 'a pinned particle does not move');
+  await page.click('#unpin');
+  assert.equal(await page.evaluate((i) => window.softstep.app.sim.isPinned(i), i), false);
+  await page.click('#run');
+  assert.equal(await page.evaluate(() => window.softstep.app.running), false, 'Pause pauses');
+  assert.equal(await page.textContent('#run'), 'Run');
+  const t0 = await simTime(page);
+  await page.waitForTimeout(200);
+  assert.equal(await simTime(page), t0, 'paused time stands still');
+  await page.click('#step');
+  const stepped = await page.evaluate(() => ({ t: window.softstep.app.sim.time(), h: window.softstep.app.sim.maxStep(), running: window.softstep.app.running }));
+  assert.equal(stepped.running, false, 'single step pauses');
+  assert.ok(Math.abs(stepped.t - t0 - stepped.h) < 1e-9, `one step of ${stepped.h} s: ${t0} → ${stepped.t}`);
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#save')]);
+  const chunks = [];
+  for await (const c of await download.createReadStream()) chunks.push(c);
+  const saved = JSON.parse(Buffer.concat(chunks).toString('utf8'));
+  await screenshot(page, 'keys-pin-save');
+  assert.equal(download.suggestedFilename(), 'box-good.json');
+  assert.equal(saved.format, 'softstep-scene/1');
+  assert.equal(saved.particles.length, 8);
+  assert.equal(saved.particles[i].mass, 3);
+  await page.close();
+});
+
 test('compare mode runs three integrators with three energy curves', async () => {
   const page = await open(context, server.url, 'preset=box-good');
   await page.selectOption('#cmp0', 'euler');
