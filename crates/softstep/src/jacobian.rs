@@ -137,13 +137,13 @@ pub fn diagonal(
     }
 }
 
-/// Numbers cached per spring by [`prepare`]: the unit direction n and the two coefficients of
-/// `B = −p n nᵀ − q I`.
-pub const CACHE_PER_SPRING: usize = 5;
+/// Numbers cached per spring by [`prepare`]: the two particle indices (as `f64` bit patterns),
+/// the unit direction n and the two coefficients of `B = −p n nᵀ − q I`.
+pub const CACHE_PER_SPRING: usize = 7;
 
 /// Caches, for every spring, the block `B = α K_s + β D_s = −p n nᵀ − q I` with
 /// `p = α ks (1 − c) + β kd`, `q = α ks c`, `c = 1 − L/l` (the symmetric modes only; `Exact`
-/// returns false). After this a product costs one pass over springs without square roots.
+/// returns false). After this a product costs one pass over the cache without square roots.
 #[allow(clippy::too_many_arguments)]
 pub fn prepare(
     model: &Model,
@@ -158,30 +158,36 @@ pub fn prepare(
     }
     let springs = model.springs();
     cache.resize(CACHE_PER_SPRING * springs.len(), 0.0);
-    for (sp, c5) in springs.iter().zip(cache.chunks_exact_mut(CACHE_PER_SPRING)) {
+    for (sp, c) in springs.iter().zip(cache.chunks_exact_mut(CACHE_PER_SPRING)) {
+        c[0] = f64::from_bits(sp.a as u64);
+        c[1] = f64::from_bits(sp.b as u64);
         let d = x[sp.a as usize] - x[sp.b as usize];
         let len2 = d.length_squared();
         if len2 == 0.0 {
-            c5.fill(0.0);
+            c[2..].fill(0.0);
             continue;
         }
         let len = len2.sqrt();
         let nn = d / len;
-        let mut c = 1.0 - sp.rest_length / len;
+        let mut t = 1.0 - sp.rest_length / len;
         if mode == JacobianMode::Definite {
-            c = c.max(0.0);
+            t = t.max(0.0);
         }
-        c5[0] = nn.x;
-        c5[1] = nn.y;
-        c5[2] = nn.z;
-        c5[3] = alpha * sp.stiffness * (1.0 - c) + beta * sp.damping;
-        c5[4] = alpha * sp.stiffness * c;
+        c[2] = nn.x;
+        c[3] = nn.y;
+        c[4] = nn.z;
+        c[5] = alpha * sp.stiffness * (1.0 - t) + beta * sp.damping;
+        c[6] = alpha * sp.stiffness * t;
     }
     true
 }
 
 /// `out = (α ∂F/∂x + β ∂F/∂v) u` from a [`prepare`]d cache (same α, β for the per-particle
 /// drag and mouse terms).
+///
+/// Springs that share their first particle come one after another in the presets (each
+/// particle's links are listed together), so that particle's sum is kept in registers until the
+/// first particle changes: one store per run instead of one per spring.
 pub fn apply_prepared(
     model: &Model,
     ext: &ExternalForces,
@@ -193,8 +199,7 @@ pub fn apply_prepared(
 ) {
     let n = model.len();
     assert!(u.len() == n && out.len() == n, "sizes differ");
-    let springs = model.springs();
-    assert_eq!(cache.len(), CACHE_PER_SPRING * springs.len(), "cache not prepared for this model");
+    assert_eq!(cache.len(), CACHE_PER_SPRING * model.springs().len(), "cache not prepared for this model");
     let drag = model.env.drag;
     for (o, &ui) in out.iter_mut().zip(u) {
         *o = -beta * drag * ui;
@@ -208,16 +213,32 @@ pub fn apply_prepared(
     }
     let up = u.as_ptr();
     let op = out.as_mut_ptr();
-    for (sp, c5) in springs.iter().zip(cache.chunks_exact(CACHE_PER_SPRING)) {
-        let (ia, ib) = (sp.a as usize, sp.b as usize);
-        debug_assert!(ia < n && ib < n);
-        // SAFETY: `Model` keeps every spring's ends in range, and `u`, `out` have `n` entries.
-        let du = unsafe { *up.add(ia) - *up.add(ib) };
-        let nn = DVec3::new(c5[0], c5[1], c5[2]);
-        let b = -(c5[3] * nn.dot(du)) * nn - c5[4] * du;
+    let mut cur = usize::MAX;
+    let mut ua = DVec3::ZERO;
+    let mut acc = DVec3::ZERO;
+    for c in cache.chunks_exact(CACHE_PER_SPRING) {
+        let ia = c[0].to_bits() as usize;
+        let ib = c[1].to_bits() as usize;
+        assert!(ia < n && ib < n, "cache indices out of range");
+        // SAFETY: just checked against n, the length of `u` and `out`.
         unsafe {
-            *op.add(ia) += b;
+            if ia != cur {
+                if cur != usize::MAX {
+                    *op.add(cur) += acc;
+                }
+                cur = ia;
+                ua = *up.add(ia);
+                acc = DVec3::ZERO;
+            }
+            let du = ua - *up.add(ib);
+            let nn = DVec3::new(c[2], c[3], c[4]);
+            let b = -(c[5] * nn.dot(du)) * nn - c[6] * du;
+            acc += b;
             *op.add(ib) -= b;
         }
+    }
+    if cur != usize::MAX {
+        // SAFETY: `cur` was checked against n.
+        unsafe { *op.add(cur) += acc };
     }
 }

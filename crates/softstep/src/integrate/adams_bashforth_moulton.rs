@@ -7,8 +7,9 @@
 //!
 //! (Hairer, Nørsett & Wanner, "Solving ODEs I", 2nd ed., 1993, §III.1; Butcher, "Numerical Methods
 //! for Ordinary Differential Equations", 2008, §24.) Order 4. Force evaluations per step: 2.
-//! Stability: the PECE scheme's real-axis limit is h·λ ≈ −1.25 (its region is much smaller than
-//! RK4's; it is a multistep method, so h must stay constant).
+//! Stability: the PECE scheme's region is much smaller than RK4's — measured by
+//! [`crate::lab::stability`]: h·λ ≈ 1.29 on the negative real axis, h·ω ≈ 0.49 on the undamped
+//! oscillator (against RK4's 2.79 and 2.83). It is a multistep method, so h must stay constant.
 //!
 //! It needs the three previous derivatives at equally spaced points. The first three steps after
 //! a (re)start are RK4 steps, whose `f0`s fill the history. Any break in the sequence — a different

@@ -12,6 +12,8 @@
 //!   evaluations to build row k, `H_k = H · 0.94 (0.65 / err_k)^(1/(2k−1))`) picks the next column
 //!   and step (ODEX's rule: go one column up when that promises less work).
 //! - Force evaluations per step: n₁ + … + n_k − k + 1 (the caller's `f0` starts every row).
+//!   At fixed steps ([`Tolerances::fixed`]) it builds the starting 6 rows: order 12, 37
+//!   evaluations (the numbers in [`Method::order`] and [`Method::evaluations_per_step`]).
 //! - Stability: adaptive. Very efficient at tight tolerances on smooth problems.
 
 use super::control::{error_norm, initial_step, Tolerances};
@@ -111,7 +113,7 @@ impl Integrator for BulirschStoer {
                     std::mem::swap(&mut cur, &mut nxt);
                 }
                 table[j].copy_from_slice(cur);
-                if j >= 1 && j + 1 >= self.k_target && errs[j] <= 1.0 {
+                if !tol.fixed_step && j >= 1 && j + 1 >= self.k_target && errs[j] <= 1.0 {
                     accepted_row = Some(j);
                     break;
                 }

@@ -24,8 +24,8 @@
 //! | [`dormand_prince`] | 5 | 6 (FSAL) | adaptive | embedded 5(4), PI controller, dense output |
 //! | [`implicit_euler`] | 1 | 1 + CG | A-stable (L-stable) | Baraff–Witkin linearised backward Euler |
 //! | [`implicit_midpoint`] | 2 | 1 + Newton/CG | A-stable, \|R(iω)\| = 1 | symplectic, no artificial damping |
-//! | [`adams_bashforth_moulton`] | 4 | 2 | ≈ 1.3 (PECE) | multistep, RK4 start |
-//! | [`bulirsch_stoer`] | adaptive | varies | adaptive | Gragg midpoint + extrapolation |
+//! | [`adams_bashforth_moulton`] | 4 | 2 | ≈ 1.29 (PECE, measured) | multistep, RK4 start |
+//! | [`bulirsch_stoer`] | 2k (k columns; 12 at fixed step) | varies (37 at fixed step) | adaptive | Gragg midpoint + extrapolation |
 //!
 //! Adaptive methods take the caller's `h` as the largest step they may take and report the step
 //! they did take ([`StepReport::h`]); they keep their own proposal for the next step between calls
@@ -294,11 +294,12 @@ methods! {
     ImplicitEuler = "implicit-euler", order 1, evals 1, implicit_euler::ImplicitEuler;
     ImplicitMidpoint = "implicit-midpoint", order 2, evals 1, implicit_midpoint::ImplicitMidpoint;
     AdamsBashforthMoulton = "adams-bashforth-moulton", order 4, evals 2, adams_bashforth_moulton::AdamsBashforthMoulton;
-    BulirschStoer = "bulirsch-stoer", order 8, evals 30, bulirsch_stoer::BulirschStoer;
+    BulirschStoer = "bulirsch-stoer", order 12, evals 37, bulirsch_stoer::BulirschStoer;
 }
 
 impl Method {
-    /// True for the methods that choose their own step size ([`StepReport::h`] may be less than
+    /// True for the methods that choose their own step size (their [`Method::order`] and
+    /// [`Method::evaluations_per_step`] are those of one fixed step, [`Tolerances::fixed`]) ([`StepReport::h`] may be less than
     /// the step asked for).
     pub fn is_adaptive(self) -> bool {
         matches!(
