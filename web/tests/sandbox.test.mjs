@@ -309,7 +309,7 @@ test('an overloaded page slows simulated time and says so instead of freezing', 
 
 test('a URL with parameters restores them', async () => {
   const query =
-    'preset=box-bad&method=midpoint&maxStep=0.005&timeScale=2&drag=0.5&gravity=0,-1,0.25&restitution=0.3&friction=0.2&stiffness=7&damping=0.3&mouseStiffness=4&userForce=3&fixedStep=1';
+    'preset=box-bad&method=midpoint&maxStep=0.005&timeScale=2&drag=0.5&gravity=0,-1,0.25&restitution=0.3&friction=0.2&stiffness=7&damping=0.3&mouseStiffness=4&userForce=3&fixedStep=1&rtol=0.001&atol=0.000002';
   const page = await open(context, server.url, query);
   const ui = await page.evaluate(() => {
     const v = (id) => document.getElementById(id).value;
@@ -327,12 +327,14 @@ test('a URL with parameters restores them', async () => {
       damping: v('damping'),
       mouseStiffness: v('mouseStiffness'),
       userForce: v('userForce'),
+      rtol: v('rtol'),
+      atol: v('atol'),
       fixed: document.getElementById('fixedStep').checked,
     };
   });
   const sim = await page.evaluate(() => {
     const s = window.softstep.app.sim;
-    return { method: s.method(), maxStep: s.maxStep(), drag: s.drag(), gravity: Array.from(s.gravity()), ks: s.springStiffness(), fixed: s.fixedStep(), mouse: s.mouseStiffness() };
+    return { method: s.method(), maxStep: s.maxStep(), drag: s.drag(), gravity: Array.from(s.gravity()), ks: s.springStiffness(), fixed: s.fixedStep(), mouse: s.mouseStiffness(), rtol: s.rtol(), atol: s.atol() };
   });
   await screenshot(page, 'url-restore');
   assert.deepEqual(ui, {
@@ -349,9 +351,11 @@ test('a URL with parameters restores them', async () => {
     damping: '0.3',
     mouseStiffness: '4',
     userForce: '3',
+    rtol: '0.001',
+    atol: '0.000002',
     fixed: true,
   });
-  assert.deepEqual(sim, { method: 'midpoint', maxStep: 0.005, drag: 0.5, gravity: [0, -1, 0.25], ks: 7, fixed: true, mouse: 4 });
+  assert.deepEqual(sim, { method: 'midpoint', maxStep: 0.005, drag: 0.5, gravity: [0, -1, 0.25], ks: 7, fixed: true, mouse: 4, rtol: 0.001, atol: 0.000002 });
   // A change made in the page goes back into the URL.
   await page.fill('#friction', '0.45');
   await page.press('#friction', 'Enter');

@@ -35,13 +35,21 @@ pub fn methods() -> Vec<String> {
 }
 
 /// Every method with its order and force evaluations per step, as JSON
-/// `[{"name": "rk4", "order": 4, "evaluations": 4}, …]`.
+/// `[{"name": "rk4", "order": 4, "evaluations": 4, "adaptive": false, "implicit": false,
+/// "multistep": false}, …]`.
 #[wasm_bindgen(js_name = methodsJson)]
 pub fn methods_json() -> String {
     let list: Vec<serde_json::Value> = Method::ALL
         .iter()
         .map(|m| {
-            serde_json::json!({"name": m.name(), "order": m.order(), "evaluations": m.evaluations_per_step()})
+            serde_json::json!({
+                "name": m.name(),
+                "order": m.order(),
+                "evaluations": m.evaluations_per_step(),
+                "adaptive": m.is_adaptive(),
+                "implicit": m.is_implicit(),
+                "multistep": m.is_multistep(),
+            })
         })
         .collect();
     serde_json::Value::Array(list).to_string()
@@ -257,6 +265,28 @@ impl Sim {
         let mut s = *self.world.settings();
         s.fixed_step = fixed;
         self.world.set_settings(s);
+    }
+
+    /// Relative error tolerance of the adaptive methods (and the implicit solvers' Newton test).
+    pub fn rtol(&self) -> f64 {
+        self.world.tolerances().rtol
+    }
+
+    /// Absolute error tolerance of the adaptive methods, m and m/s.
+    pub fn atol(&self) -> f64 {
+        self.world.tolerances().atol
+    }
+
+    /// Sets the adaptive methods' tolerances (both > 0); kept across method changes.
+    #[wasm_bindgen(js_name = setTolerances)]
+    pub fn set_tolerances(&mut self, rtol: f64, atol: f64) -> Result<(), String> {
+        positive("rtol", rtol)?;
+        positive("atol", atol)?;
+        let mut t = self.world.tolerances();
+        t.rtol = rtol;
+        t.atol = atol;
+        self.world.set_tolerances(t);
+        Ok(())
     }
 
     /// Simulated time, s.
@@ -583,7 +613,7 @@ impl Sim {
         self.world.audit().external_work
     }
 
-    /// The counters as JSON: `{"steps", "force_evaluations", "contacts", "rejected_steps",
+    /// The counters as JSON: `{"steps", "force_evaluations", "contacts", "accepted_steps", "rejected_steps",
     /// "solver_iterations", "min_step", "max_step"}` (the engine's `Stats`).
     #[wasm_bindgen(js_name = statsJson)]
     pub fn stats_json(&self) -> String {
@@ -593,6 +623,7 @@ impl Sim {
             "steps": s.steps,
             "force_evaluations": s.force_evaluations,
             "contacts": s.contacts,
+            "accepted_steps": s.accepted_steps,
             "rejected_steps": s.rejected_steps,
             "solver_iterations": s.solver_iterations,
             "min_step": finite(s.min_step),
@@ -604,6 +635,19 @@ impl Sim {
     /// Steps taken since the world was made.
     pub fn steps(&self) -> f64 {
         self.world.stats().steps as f64
+    }
+
+    /// Integrator steps accepted since the world was made (adaptive methods take several per
+    /// step; see `steps`).
+    #[wasm_bindgen(js_name = acceptedSteps)]
+    pub fn accepted_steps(&self) -> f64 {
+        self.world.stats().accepted_steps as f64
+    }
+
+    /// Trial steps rejected by adaptive methods since the world was made.
+    #[wasm_bindgen(js_name = rejectedSteps)]
+    pub fn rejected_steps(&self) -> f64 {
+        self.world.stats().rejected_steps as f64
     }
 
     /// Force evaluations since the world was made.

@@ -34,6 +34,9 @@ export interface MethodInfo {
   name: string;
   order: number;
   evaluations: number;
+  adaptive: boolean;
+  implicit: boolean;
+  multistep: boolean;
 }
 
 /** Methods with their order and force evaluations per step. */
@@ -71,6 +74,7 @@ export interface Stats {
   steps: number;
   force_evaluations: number;
   contacts: number;
+  accepted_steps: number;
   rejected_steps: number;
   solver_iterations: number;
   min_step: number;

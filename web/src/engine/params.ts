@@ -16,6 +16,9 @@ export interface Params {
   damping?: number;
   mouseStiffness?: number;
   userForce?: number;
+  /** Adaptive methods' relative and absolute tolerances. */
+  rtol?: number;
+  atol?: number;
   /** Exactly this many steps of the max step per frame (the classic demo's "iterations"); unset or
    *  0: as many as the frame's simulated time needs. */
   stepsPerFrame?: number;
@@ -39,6 +42,8 @@ const NUMBER_KEYS = [
   'damping',
   'mouseStiffness',
   'userForce',
+  'rtol',
+  'atol',
   'stepsPerFrame',
   'budgetMs',
 ] as const;
@@ -95,4 +100,5 @@ export function apply(sim: Sim, p: Params, method?: string): void {
     sim.setAllSprings(p.stiffness ?? sim.springStiffness(), p.damping ?? sim.springDamping());
   }
   if (p.mouseStiffness !== undefined) sim.setMouseStiffness(p.mouseStiffness);
+  if (p.rtol !== undefined || p.atol !== undefined) sim.setTolerances(p.rtol ?? sim.rtol(), p.atol ?? sim.atol());
 }

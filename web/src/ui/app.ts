@@ -5,6 +5,7 @@ import {
   build,
   energy,
   explosion,
+  methodInfo,
   methods,
   positions,
   presetMenu,
@@ -31,6 +32,8 @@ interface Run {
   color: string;
   /** Force evaluations counted at the last frame. */
   evals: number;
+  /** Accepted integrator steps counted at the last frame. */
+  accepted: number;
 }
 
 const $ = <T extends HTMLElement = HTMLElement>(id: string): T => {
@@ -63,7 +66,7 @@ export class App {
     this.view = new View($<HTMLCanvasElement>('view'));
     this.plots = {
       energy: new Plot($<HTMLCanvasElement>('plot-energy'), 'energy', 'J'),
-      step: new Plot($<HTMLCanvasElement>('plot-step'), 'step', 's'),
+      step: new Plot($<HTMLCanvasElement>('plot-step'), 'integrator step', 's'),
       evals: new Plot($<HTMLCanvasElement>('plot-evals'), 'force evals / frame', ''),
       time: new Plot($<HTMLCanvasElement>('plot-time'), 'sim ms / frame · fps', ''),
     };
@@ -97,7 +100,7 @@ export class App {
     for (const r of this.runs) r.sim.free();
     this.source = source;
     this.generation++;
-    this.runs = sims.map((sim, k) => ({ sim, color: RUN_COLORS[k], evals: sim.forceEvaluations() }));
+    this.runs = sims.map((sim, k) => ({ sim, color: RUN_COLORS[k], evals: sim.forceEvaluations(), accepted: sim.acceptedSteps() }));
     this.view.setBodies(this.runs.length > 1 ? this.runs.map((r) => r.color) : [null]);
     this.view.setWorldBox(this.sim.worldBox(), this.centroid());
     this.resetPlots();
@@ -232,7 +235,13 @@ export class App {
       r.evals = now;
       return d;
     });
-    const meanH = this.runs.map((_, k) => (steps[k] > 0 ? simulated[k] / steps[k] : NaN));
+    // The integrator's own step: adaptive methods take several accepted steps per world step.
+    const meanH = this.runs.map((r, k) => {
+      const now = r.sim.acceptedSteps();
+      const d = now - r.accepted;
+      r.accepted = now;
+      return d > 0 ? simulated[k] / d : steps[k] > 0 ? simulated[k] / steps[k] : NaN;
+    });
     if (this.runs.length > 1) {
       e.push(this.runs.map((r) => r.sim.totalEnergy()));
       step.push(meanH);
@@ -349,6 +358,13 @@ export class App {
     set('stiffness', s.springStiffness());
     set('damping', s.springDamping());
     set('mouseStiffness', s.mouseStiffness());
+    set('rtol', s.rtol());
+    set('atol', s.atol());
+    const info = methodInfo().find((m) => m.name === s.method());
+    $('method-info').textContent = info
+      ? `order ${info.order} · ${info.evaluations} force evaluation${info.evaluations === 1 ? '' : 's'} a step` +
+        `${info.adaptive ? ' · adaptive (tolerances below)' : ''}${info.implicit ? ' · implicit' : ''}${info.multistep ? ' · multistep' : ''}`
+      : '';
     set('userForce', this.params.userForce ?? DEFAULT_USER_FORCE);
     set('stepsPerFrame', this.params.stepsPerFrame ?? 0);
     $<HTMLInputElement>('compare').checked = this.runs.length > 1;
@@ -391,7 +407,7 @@ export class App {
       this.setParam({ method: m });
       this.plots.energy.clear();
     });
-    for (const k of ['maxStep', 'timeScale', 'drag', 'restitution', 'friction', 'stiffness', 'damping', 'mouseStiffness'] as const) {
+    for (const k of ['maxStep', 'timeScale', 'drag', 'restitution', 'friction', 'stiffness', 'damping', 'mouseStiffness', 'rtol', 'atol'] as const) {
       $(k).addEventListener('change', () => this.setParam({ [k]: num(k) }));
     }
     $('stepsPerFrame').addEventListener('change', () => {
