@@ -85,6 +85,18 @@ pub fn accelerations<const MEASURE: bool>(
     v: &[DVec3],
     a: &mut [DVec3],
 ) -> ForceTotals {
+    accelerations_with::<MEASURE>(model, ext, x, v, a, None)
+}
+
+/// [`accelerations`], with the spring pass split over the workers of `parallel` when given.
+pub fn accelerations_with<const MEASURE: bool>(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    a: &mut [DVec3],
+    parallel: Option<&mut ParallelForces>,
+) -> ForceTotals {
     let n = model.len();
     assert!(x.len() == n && v.len() == n && a.len() == n, "state and model sizes differ");
     let inv_mass = model.inv_mass();
@@ -100,7 +112,10 @@ pub fn accelerations<const MEASURE: bool>(
             (0..n).filter(|&i| inv_mass[i] > 0.0).map(|i| env.drag * v[i].length_squared()).sum();
     }
 
-    spring_forces::<MEASURE>(model, x, v, a, &mut totals);
+    match parallel {
+        Some(p) if p.workers() > 1 => p.spring_forces::<MEASURE>(model.springs(), x, v, a, &mut totals),
+        _ => spring_forces::<MEASURE>(model.springs(), 0, x, v, a, &mut totals),
+    }
 
     // The user force and the mouse spring.
     if !ext.user_particles.is_empty() && ext.user_force != DVec3::ZERO {
@@ -149,13 +164,13 @@ const LANES: usize = 8;
 ///   store-to-load chain through memory a naive `f[a] -= F` puts on every spring.
 #[inline(always)]
 fn spring_forces<const MEASURE: bool>(
-    model: &Model,
+    springs: &[Spring],
+    first_index: usize,
     x: &[DVec3],
     v: &[DVec3],
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    let springs = model.springs();
     let Some(first) = springs.first() else { return };
     let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
     let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
@@ -172,7 +187,7 @@ fn spring_forces<const MEASURE: bool>(
                 // Compare by multiplication; divide only for a new maximum.
                 if sp.rest_length > 0.0 && lanes.len[l] > max_stretch * sp.rest_length {
                     max_stretch = lanes.len[l] / sp.rest_length;
-                    max_spring = (g * LANES + l) as u32;
+                    max_spring = (first_index + g * LANES + l) as u32;
                 }
             }
         }
@@ -190,10 +205,120 @@ fn spring_forces<const MEASURE: bool>(
     finish(pending.0, pending.1, &pending.2);
     scatter.flush();
     if MEASURE {
-        totals.spring_energy = energy;
-        totals.damping_power = damping_power;
-        totals.max_stretch = max_stretch;
-        totals.max_stretch_spring = max_spring;
+        totals.spring_energy += energy;
+        totals.damping_power += damping_power;
+        if max_stretch > totals.max_stretch {
+            totals.max_stretch = max_stretch;
+            totals.max_stretch_spring = max_spring;
+        }
+    }
+}
+
+/// The spring pass split over a thread pool: the springs are cut into one contiguous range per
+/// worker; worker 0 adds into the caller's buffer, the others into buffers of their own, which
+/// are then added in worker order. The split and the order are fixed, so a given number of
+/// workers always gives the same bits (a different number sums in a different order).
+#[cfg(feature = "parallel")]
+pub struct ParallelForces {
+    pool: rayon::ThreadPool,
+    partial: Vec<Vec<DVec3>>,
+}
+
+/// Without the `parallel` feature, a stand-in that always has one worker.
+#[cfg(not(feature = "parallel"))]
+pub struct ParallelForces {
+    _private: (),
+}
+
+#[cfg(not(feature = "parallel"))]
+impl ParallelForces {
+    /// Always an error: this build has no thread pool.
+    pub fn new(workers: usize) -> Result<Self, String> {
+        Err(format!("{workers} workers asked for, but softstep was built without the `parallel` feature"))
+    }
+
+    /// Always 1.
+    pub fn workers(&self) -> usize {
+        1
+    }
+
+    fn spring_forces<const MEASURE: bool>(
+        &mut self,
+        springs: &[Spring],
+        x: &[DVec3],
+        v: &[DVec3],
+        f: &mut [DVec3],
+        totals: &mut ForceTotals,
+    ) {
+        spring_forces::<MEASURE>(springs, 0, x, v, f, totals)
+    }
+}
+
+#[cfg(feature = "parallel")]
+impl ParallelForces {
+    /// A pool of `workers` threads (≥ 1).
+    pub fn new(workers: usize) -> Result<Self, String> {
+        if !(1..=64).contains(&workers) {
+            return Err(format!("{workers} workers: between 1 and 64 are supported"));
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(workers)
+            .build()
+            .map_err(|e| format!("cannot start {workers} threads: {e}"))?;
+        Ok(ParallelForces { pool, partial: vec![Vec::new(); workers - 1] })
+    }
+
+    /// Number of workers.
+    pub fn workers(&self) -> usize {
+        self.partial.len() + 1
+    }
+
+    fn spring_forces<const MEASURE: bool>(
+        &mut self,
+        springs: &[Spring],
+        x: &[DVec3],
+        v: &[DVec3],
+        f: &mut [DVec3],
+        totals: &mut ForceTotals,
+    ) {
+        use rayon::prelude::*;
+        let workers = self.workers();
+        let chunk = springs.len().div_ceil(workers).max(1);
+        for p in &mut self.partial {
+            p.resize(f.len(), DVec3::ZERO); // allocates only when the model grew
+        }
+        let partial = &mut self.partial;
+        let mut sums = [ForceTotals::default(); 64];
+        let sums = &mut sums[..workers.min(64)];
+        self.pool.install(|| {
+            let (own, rest) = sums.split_first_mut().expect("one worker at least");
+            rayon::join(
+                || spring_forces::<MEASURE>(&springs[..chunk.min(springs.len())], 0, x, v, f, own),
+                || {
+                    partial.par_iter_mut().zip(rest.par_iter_mut()).enumerate().for_each(|(k, (buf, t))| {
+                        buf.fill(DVec3::ZERO);
+                        let start = ((k + 1) * chunk).min(springs.len());
+                        let end = ((k + 2) * chunk).min(springs.len());
+                        spring_forces::<MEASURE>(&springs[start..end], start, x, v, buf, t);
+                    })
+                },
+            )
+        });
+        for buf in partial.iter() {
+            for (fi, pi) in f.iter_mut().zip(buf) {
+                *fi += *pi;
+            }
+        }
+        if MEASURE {
+            for t in sums.iter() {
+                totals.spring_energy += t.spring_energy;
+                totals.damping_power += t.damping_power;
+                if t.max_stretch > totals.max_stretch {
+                    totals.max_stretch = t.max_stretch;
+                    totals.max_stretch_spring = t.max_stretch_spring;
+                }
+            }
+        }
     }
 }
 
@@ -318,6 +443,8 @@ pub struct ParticleSystem<'a> {
     pub external: &'a ExternalForces,
     /// Right-hand-side (force) evaluations made through this system.
     pub evaluations: u64,
+    /// Worker threads for the spring pass, if any.
+    pub parallel: Option<&'a mut ParallelForces>,
     /// (α, β) of the last [`ForceJacobian::prepare`].
     prepared: (f64, f64),
 }
@@ -325,19 +452,20 @@ pub struct ParticleSystem<'a> {
 impl<'a> ParticleSystem<'a> {
     /// Wraps a model and its external forces.
     pub fn new(model: &'a Model, external: &'a ExternalForces) -> Self {
-        ParticleSystem { model, external, evaluations: 0, prepared: (0.0, 0.0) }
+        ParticleSystem { model, external, evaluations: 0, parallel: None, prepared: (0.0, 0.0) }
     }
 }
 
 impl SecondOrder for ParticleSystem<'_> {
     fn accel(&mut self, _t: f64, x: &[f64], v: &[f64], a: &mut [f64]) {
         self.evaluations += 1;
-        accelerations::<false>(
+        accelerations_with::<false>(
             self.model,
             self.external,
             bytemuck::cast_slice(x),
             bytemuck::cast_slice(v),
             bytemuck::cast_slice_mut(a),
+            self.parallel.as_deref_mut(),
         );
     }
 

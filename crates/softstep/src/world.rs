@@ -15,7 +15,9 @@ use glam::DVec3;
 
 use crate::collide;
 use crate::energy::{AuditSettings, EnergyAudit, EnergyTerms, Explosion, ExplosionReason};
-use crate::forces::{accelerations, ExternalForces, ForceTotals, ParticleSystem};
+use crate::forces::{
+    accelerations, accelerations_with, ExternalForces, ForceTotals, ParallelForces, ParticleSystem,
+};
 use crate::integrate::{Integrator, Method, StepReport, Tolerances, Workspace};
 use crate::model::Model;
 use crate::state::State;
@@ -84,7 +86,7 @@ pub struct Advance {
 }
 
 /// Buffers reused by every step: nothing is allocated inside a step.
-#[derive(Clone, Debug, Default)]
+#[derive(Default)]
 struct Scratch {
     /// f(t, y) at the start of the current (sub)step.
     f0: Vec<f64>,
@@ -94,6 +96,8 @@ struct Scratch {
     free: Vec<bool>,
     /// Stage storage of the integrators.
     stages: Workspace,
+    /// Worker threads for the spring pass (`None`: the calling thread alone).
+    parallel: Option<ParallelForces>,
 }
 
 /// A simulated world.
@@ -180,6 +184,18 @@ impl World {
         self.settings = settings;
         self.audit.settings = settings.audit;
         self.integrator.restart();
+    }
+
+    /// Splits the spring pass of every force evaluation over `workers` threads (1: none). The
+    /// result is deterministic for a given number of workers.
+    pub fn set_threads(&mut self, workers: usize) -> Result<(), String> {
+        self.scratch.parallel = if workers == 1 { None } else { Some(ParallelForces::new(workers)?) };
+        Ok(())
+    }
+
+    /// Worker threads of the spring pass.
+    pub fn threads(&self) -> usize {
+        self.scratch.parallel.as_ref().map_or(1, |p| p.workers())
     }
 
     /// The integration method in use.
@@ -283,7 +299,7 @@ impl World {
     /// Stage 1: `f0 = f(t, y)` into the scratch, and a snapshot of `y` for contact searches.
     /// With `MEASURE`, returns the state's energy terms and kernel totals.
     fn accumulate_forces<const MEASURE: bool>(&mut self) -> (EnergyTerms, ForceTotals) {
-        let Scratch { f0, y0, free, .. } = &mut self.scratch;
+        let Scratch { f0, y0, free, parallel, .. } = &mut self.scratch;
         let y = self.state.y();
         f0.resize(y.len(), 0.0);
         y0.clear();
@@ -292,8 +308,14 @@ impl World {
         let (x, v) = (self.state.x(), self.state.v());
         let (dx, dv) = f0.split_at_mut(half);
         dx.copy_from_slice(&y[half..]);
-        let totals =
-            accelerations::<MEASURE>(&self.model, &self.external, x, v, bytemuck::cast_slice_mut(dv));
+        let totals = accelerations_with::<MEASURE>(
+            &self.model,
+            &self.external,
+            x,
+            v,
+            bytemuck::cast_slice_mut(dv),
+            parallel.as_mut(),
+        );
         self.stats.force_evaluations += 1;
         free.resize(x.len(), false);
         if let Some(half_box) = collide::half_extent(&self.model.env) {
@@ -309,11 +331,12 @@ impl World {
 
     /// Stage 2: integrates from the snapshot `y0` (with `f0`) over `h`, into the state.
     fn integrate(&mut self, h: f64) -> StepReport {
-        let Scratch { f0, y0, stages, .. } = &mut self.scratch;
+        let Scratch { f0, y0, stages, parallel, .. } = &mut self.scratch;
         let t = self.state.t;
         let y = self.state.y_mut();
         y.copy_from_slice(y0);
         let mut sys = ParticleSystem::new(&self.model, &self.external);
+        sys.parallel = parallel.as_mut();
         let report = self
             .integrator
             .step(&mut sys, t, y, f0, h, stages)

@@ -52,15 +52,12 @@ pub fn main(args: Args) -> CliResult {
     if args.steps == 0 {
         return Err(CliError::Input("--steps: must be at least 1".into()));
     }
-    if args.threads != 1 {
-        return Err(CliError::Input(format!(
-            "--threads {}: only 1 is supported by this build",
-            args.threads
-        )));
-    }
     let loaded = load::scene(&args.scene)?;
     let mut world = loaded.scene.world(&loaded.origin)?;
     world.set_method(args.integrator);
+    world
+        .set_threads(args.threads)
+        .map_err(|e| CliError::Input(format!("--threads {}: {e}", args.threads)))?;
     let h = world.settings().max_step;
     let outcome = simulate(&mut world, h, h * args.steps as f64, |_| {});
     let evals = world.stats().force_evaluations;

@@ -1,0 +1,52 @@
+//! Determinism: the same scene, method and steps give the same bits — run after run, after a
+//! switch of integrator, and for a fixed number of worker threads.
+
+mod common;
+
+use softstep::Method;
+
+fn hash_after(scene: &str, method: Method, steps: usize, threads: usize) -> (u64, Vec<f64>) {
+    let mut w = common::world(&common::scene(scene), method);
+    w.set_threads(threads).expect("threads");
+    let h = w.settings().max_step;
+    for _ in 0..steps {
+        w.step(h).expect("stable");
+    }
+    (w.state().hash_bits(), w.state().y().to_vec())
+}
+
+#[test]
+fn the_same_run_gives_the_same_bits() {
+    for method in [Method::Euler, Method::Rk4, Method::DormandPrince, Method::ImplicitEuler] {
+        assert_eq!(
+            hash_after("diamond", method, 500, 1).0,
+            hash_after("diamond", method, 500, 1).0,
+            "{method}"
+        );
+    }
+}
+
+#[test]
+fn integrators_can_be_switched_between_any_two_steps() {
+    let mut w = common::world(&common::scene("box-good"), Method::Euler);
+    for (k, &m) in Method::ALL.iter().cycle().take(3 * Method::ALL.len()).enumerate() {
+        w.set_method(m);
+        assert_eq!(w.method(), m);
+        for _ in 0..(10 + k % 7) {
+            w.step(0.01).unwrap_or_else(|e| panic!("{m}: {e}"));
+        }
+    }
+    assert!(w.state().is_finite());
+}
+
+#[cfg(feature = "parallel")]
+#[test]
+fn two_workers_give_the_same_bits_every_time_and_agree_with_one() {
+    let (one, y1) = hash_after("jello-6", Method::Rk4, 200, 1);
+    let (two_a, y2) = hash_after("jello-6", Method::Rk4, 200, 2);
+    let (two_b, _) = hash_after("jello-6", Method::Rk4, 200, 2);
+    assert_eq!(two_a, two_b, "two workers must be deterministic");
+    let worst = y1.iter().zip(&y2).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "one and two workers differ by {worst} (summation order only)");
+    let _ = one;
+}
