@@ -24,8 +24,12 @@ use crate::state::State;
 
 /// How many contact events one step may split into before the rest is resolved by projection.
 pub const MAX_CONTACT_EVENTS: usize = 4;
-/// Binary-search iterations to locate one time of contact (resolves it to h / 2¹⁶).
+/// Binary-search iterations to locate one time of contact, at most (resolves it to h / 2¹⁶).
 pub const CONTACT_BISECTIONS: usize = 16;
+/// A free particle found past a wall by less than this fraction of the box's largest half-size
+/// is projected back without searching for its time of contact (the contact slop: 0.75 mm in the
+/// classic 15 m box). The search stops once the state is within it.
+pub const CONTACT_TOLERANCE: f64 = 1e-4;
 
 /// How time is stepped.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -357,25 +361,42 @@ impl World {
             self.record_step(h);
             return (h, false);
         };
-        let crossed = |world: &World| {
-            collide::deepest_free_penetration(half, world.state.x(), &world.scratch.free) > 0.0
-        };
+        // How deep the free particles are past a wall now; within `tolerance` a crossing is
+        // simply projected back at the end of the step, so resting and grazing particles never
+        // trigger a search.
+        let depth =
+            |world: &World| collide::deepest_free_penetration(half, world.state.x(), &world.scratch.free);
+        let tolerance = CONTACT_TOLERANCE * half.max_element();
         let mut taken = h;
-        if !last_event && crossed(self) {
-            // Invariant: no free particle has crossed at `lo`; one has at `hi`.
+        if !last_event && depth(self) > tolerance {
+            // Invariant: no free particle has crossed at `lo`; one has at `hi`. Stop as soon as
+            // the state at `hi` is within the tolerance of the wall.
             let (mut lo, mut hi) = (0.0, h);
-            for _ in 0..CONTACT_BISECTIONS {
+            let mut state_at_hi = false;
+            let mut trials = 0;
+            while trials < CONTACT_BISECTIONS {
                 let mid = 0.5 * (lo + hi);
                 self.integrate(mid);
-                if crossed(self) {
+                trials += 1;
+                let d = depth(self);
+                if d > 0.0 {
                     hi = mid;
+                    if d <= tolerance {
+                        state_at_hi = true;
+                        break;
+                    }
                 } else {
                     lo = mid;
                 }
             }
             // An adaptive method may cover less than asked: the step ends where it got to.
-            taken = self.integrate(hi).h;
-            self.stats.accepted_steps -= CONTACT_BISECTIONS as u64 + 1;
+            taken = if state_at_hi {
+                hi
+            } else {
+                trials += 1;
+                self.integrate(hi).h
+            };
+            self.stats.accepted_steps -= trials as u64;
         }
         self.record_step(taken);
         let (x, v) = self.state.xv_mut();
