@@ -33,7 +33,7 @@ check:
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
 test-rust:
-	$(CARGO) test --workspace --release
+	$(CARGO) test --workspace --profile ci
 
 test-web:
 	scripts/test-web.sh

@@ -62,7 +62,9 @@ fn run_reports_every_field_and_exits_0_when_stable() {
         assert!(r.get(key).is_some(), "report lacks {key}: {r}");
     }
     assert_eq!(r["steps"], 2000);
-    assert_eq!(r["force_evaluations"].as_u64().unwrap() % 4, 0, "RK4: four evaluations a step");
+    let evals = r["force_evaluations"].as_u64().unwrap();
+    // RK4: four evaluations a step, and a few more where a step is split at a wall contact.
+    assert!((8000..8100).contains(&evals), "{evals} force evaluations for 2000 RK4 steps");
     assert_eq!(r["exploded"], false);
     assert!(r["exploded_at"].is_null());
     for key in ["initial", "final", "max", "dissipated", "external_work"] {
