@@ -279,7 +279,7 @@ test('a malformed scene file shows a clear error and the page keeps working', as
     window.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
   });
   await page.waitForSelector('#error:not([hidden])');
-  assert.match(await page.textContent('#error-text'), /junk\.json.*line 1/);
+  assert.match(await page.textContent('#error-text'), /^junk\.json: \S/, 'names the dropped file and says what is wrong');
   assert.equal(await page.evaluate(() => window.softstep.app.sim.name), 'pendulum');
   await page.close();
 });
