@@ -11,7 +11,7 @@ const STEPS = 10;
 const H = 0.001;
 const FRAMES = Number(process.argv[2] ?? 200);
 const LIVE_SECONDS = Number(process.argv[3] ?? 8);
-/** Native and wasm alternate this many times; each side's best round counts (the machine is shared). */
+/** Native and wasm alternate this many times; each frame's fastest round counts (the machine is shared). */
 const ROUNDS = Number(process.argv[4] ?? 3);
 
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
@@ -68,18 +68,25 @@ try {
   const liveFps = liveOut.frames / ((liveOut.now - start.t) / 1000);
   const freeFall = Math.min(90, FRAMES); // before the lattice reaches the floor (≈ 1 s)
 
-  const best = (f) => Math.min(...rounds.map(f));
-  const nativeMedian = best((r) => r.native.ms_per_frame_median);
-  const nativeMean = best((r) => r.native.ms_per_frame_mean);
-  const wasmMedian = best((r) => median(r.wasm.times));
-  const wasmMean = best((r) => mean(r.wasm.times));
-  const wasmFreeFall = best((r) => median(r.wasm.times.slice(0, freeFall)));
+  // Every round does the same work frame by frame, so each frame's fastest round is its cost with
+  // the least interference from whatever else the machine runs.
+  const fastest = (side) => Array.from({ length: FRAMES }, (_, f) => Math.min(...rounds.map((r) => side(r)[f])));
+  const nativeTimes = fastest((r) => r.native.times_ms);
+  const wasmTimes = fastest((r) => r.wasm.times);
+  const nativeMedian = median(nativeTimes);
+  const nativeMean = mean(nativeTimes);
+  const wasmMedian = median(wasmTimes);
+  const wasmMean = mean(wasmTimes);
+  const wasmFreeFall = median(wasmTimes.slice(0, freeFall));
+  const nativeFreeFall = median(nativeTimes.slice(0, freeFall));
   const report = {
     rounds: ROUNDS,
     work: `${SCENE}, ${METHOD}, ${STEPS} steps of ${H} s per frame, ${FRAMES} frames from the start`,
     native_ms_per_frame: { median: nativeMedian, mean: nativeMean },
     wasm_ms_per_frame: { median: wasmMedian, mean: wasmMean },
+    native_free_fall_ms_per_frame_median: nativeFreeFall,
     wasm_free_fall_ms_per_frame_median: wasmFreeFall,
+    wasm_speed_vs_native_free_fall: nativeFreeFall / wasmFreeFall,
     wasm_speed_vs_native_median: nativeMedian / wasmMedian,
     wasm_speed_vs_native_mean: nativeMean / wasmMean,
     same_state_hash: rounds.every((r) => r.native.state_hash === r.wasm.hash),

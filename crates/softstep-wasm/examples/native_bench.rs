@@ -2,7 +2,7 @@
 //! method, `frames` frames of `steps` steps of `h` — timed per frame.
 //!
 //! `native_bench SCENE METHOD STEPS_PER_FRAME H FRAMES` prints
-//! `{"ms_per_frame_median": …, "ms_per_frame_mean": …, "state_hash": …}`.
+//! `{"ms_per_frame_median": …, "ms_per_frame_mean": …, "state_hash": …, "times_ms": [per frame]}`.
 
 use std::time::Instant;
 
@@ -29,6 +29,7 @@ fn main() {
         times.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let mean = times.iter().sum::<f64>() / frames as f64;
+    let per_frame = times.clone();
     times.sort_by(f64::total_cmp);
     println!(
         "{}",
@@ -36,6 +37,7 @@ fn main() {
             "scene": scene, "method": method.name(), "steps_per_frame": steps, "h": h, "frames": frames,
             "ms_per_frame_median": times[frames / 2], "ms_per_frame_mean": mean,
             "state_hash": format!("{:016x}", world.state().hash_bits()),
+            "times_ms": per_frame,
         })
     );
 }
