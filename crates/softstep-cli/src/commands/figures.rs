@@ -360,7 +360,7 @@ pub fn figure(name: &str) -> Result<(Chart, serde_json::Value), CliError> {
                 true,
                 true,
             );
-            c.legend = SeriesLabelPosition::LowerRight;
+            c.legend = SeriesLabelPosition::LowerLeft;
             for (i, m) in data.iter().enumerate() {
                 let pts = m.points.iter().map(|p| (p.h, p.error)).collect();
                 let label = format!("{} (order {}): slope {:.2}", m.method, m.order, m.slope);
