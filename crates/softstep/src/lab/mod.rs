@@ -3,10 +3,11 @@
 //! CLI's `figures`, `convergence` and `stability` commands and the tests call these.
 //!
 //! - [`problems`]: the Brusselator, the Kepler problem, linear and nonlinear oscillators, decay;
-//! - [`solve`]: a driver that integrates any [`Ode`] over an interval and counts what it did;
-//! - [`convergence`]: error at a final time against the step, and the fitted order;
+//! - [`mod@solve`]: a driver that integrates any [`Ode`] over an interval and counts what it did;
+//! - [`mod@convergence`]: error at a final time against the step, and the fitted order;
 //! - [`stability`]: the largest stable step on a linear test problem, by bisection;
-//! - [`work_precision`]: error against right-hand-side evaluations.
+//! - [`work_precision`]: error against right-hand-side evaluations;
+//! - [`figures`]: the data behind `softstep figures`.
 
 pub mod convergence;
 pub mod figures;
