@@ -40,6 +40,12 @@ enum Command {
     Bench(commands::bench::Args),
     /// Serve the browser sandbox (web/dist) on http://127.0.0.1:8080.
     Serve(commands::serve::Args),
+    /// Write the integrator laboratory's figures (SVG and PNG) into a folder.
+    Figures(commands::figures::Args),
+    /// Measure an integrator's convergence order on a scene (error against step).
+    Convergence(commands::convergence::Args),
+    /// Measure an integrator's stability limits on linear test problems.
+    Stability(commands::stability::Args),
 }
 
 fn main() -> ExitCode {
@@ -52,6 +58,9 @@ fn main() -> ExitCode {
         Command::Import(args) => commands::import::main(args),
         Command::Bench(args) => commands::bench::main(args),
         Command::Serve(args) => commands::serve::main(args),
+        Command::Figures(args) => commands::figures::main(args),
+        Command::Convergence(args) => commands::convergence::main(args),
+        Command::Stability(args) => commands::stability::main(args),
     };
     match result {
         Ok(code) => code,

@@ -41,6 +41,12 @@ pub struct Args {
     /// Print one JSON report on stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// Relative tolerance of adaptive methods (and implicit solvers' defaults otherwise).
+    #[arg(long, value_parser = crate::error::positive)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of adaptive methods, m and m/s.
+    #[arg(long, value_parser = crate::error::positive)]
+    pub atol: Option<f64>,
 }
 
 /// The `--json` report.
@@ -51,6 +57,12 @@ pub struct Report {
     pub dt: f64,
     pub duration: f64,
     pub steps: u64,
+    /// Integrator steps accepted and rejected (adaptive methods take several per step).
+    pub accepted_steps: u64,
+    pub rejected_steps: u64,
+    /// Smallest and largest integrator step taken, s.
+    pub step_min: f64,
+    pub step_max: f64,
     pub force_evaluations: u64,
     pub contacts: u64,
     pub exploded: bool,
@@ -87,6 +99,14 @@ pub fn main(args: Args) -> CliResult {
     let mut world = loaded.scene.world(&loaded.origin)?;
     if let Some(m) = args.integrator {
         world.set_method(m);
+    }
+    if args.rtol.is_some() || args.atol.is_some() {
+        let t = world.tolerances();
+        world.set_tolerances(softstep::integrate::Tolerances {
+            rtol: args.rtol.unwrap_or(t.rtol),
+            atol: args.atol.unwrap_or(t.atol),
+            ..t
+        });
     }
     let dt = args.dt.unwrap_or(world.settings().max_step);
     let initial_hull = hull::volume(world.state().x());
@@ -138,6 +158,10 @@ pub fn report(
         dt,
         duration,
         steps: stats.steps,
+        accepted_steps: stats.accepted_steps,
+        rejected_steps: stats.rejected_steps,
+        step_min: if stats.accepted_steps > 0 { stats.min_step } else { 0.0 },
+        step_max: stats.max_step,
         force_evaluations: stats.force_evaluations,
         contacts: stats.contacts,
         exploded: outcome.explosion.is_some(),
@@ -164,6 +188,10 @@ fn print_summary(r: &Report) {
     println!(
         "{} with {} at dt = {} s for {} s: {} steps, {} force evaluations",
         r.scene, r.integrator, r.dt, r.duration, r.steps, r.force_evaluations
+    );
+    println!(
+        "integrator steps: {} accepted, {} rejected, step range {:.3e} .. {:.3e} s",
+        r.accepted_steps, r.rejected_steps, r.step_min, r.step_max
     );
     match (&r.exploded_at, &r.reason) {
         (Some(t), Some(why)) => println!("EXPLODED at t = {t:.4} s: {why}"),
