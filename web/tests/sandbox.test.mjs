@@ -363,6 +363,21 @@ test('a URL with parameters restores them', async () => {
   await page.close();
 });
 
+test('a URL with a bad value says so and the page still starts', async () => {
+  const page = await open(context, server.url, 'preset=box-bad&maxStep=-1&drag=0.5');
+  await page.waitForSelector('#error:not([hidden])');
+  const text = await page.textContent('#error-text');
+  await screenshot(page, 'url-bad-value');
+  assert.match(text, /max step/);
+  assert.match(text, /-1/);
+  const sim = await page.evaluate(() => ({ name: window.softstep.app.sim.name, h: window.softstep.app.sim.maxStep() }));
+  assert.deepEqual(sim, { name: 'box-bad', h: 0.01 }, 'the preset starts with its own settings');
+  const t0 = await simTime(page);
+  await page.waitForTimeout(300);
+  assert.ok((await simTime(page)) > t0);
+  await page.close();
+});
+
 test('determinism: wasm and native give the same state_hash for the same scene, method and steps', async () => {
   const native = process.env.NATIVE_HASH || join(ROOT, 'target', 'release', 'examples', 'native_hash');
   assert.ok(existsSync(native), `${native} is missing: scripts/test-web.sh builds it`);

@@ -14,7 +14,7 @@ import {
   type Sim,
   type Source,
 } from '../engine';
-import { apply, DEFAULT_USER_FORCE, fromQuery, toQuery, type Params } from '../engine/params';
+import { apply, DEFAULT_PRESET, DEFAULT_USER_FORCE, fromQuery, toQuery, type Params } from '../engine/params';
 import { View } from '../render/view';
 import { Plot } from './plot';
 
@@ -34,6 +34,11 @@ interface Run {
   evals: number;
   /** Accepted integrator steps counted at the last frame. */
   accepted: number;
+}
+
+/** The text of a thrown value (the engine throws strings, the page Errors). */
+function message(e: unknown): string {
+  return e instanceof Error ? e.message : String(e);
 }
 
 const $ = <T extends HTMLElement = HTMLElement>(id: string): T => {
@@ -80,9 +85,17 @@ export class App {
     try {
       this.load(this.source);
     } catch (e) {
-      this.showError(String((e as Error).message));
-      this.params.preset = 'box-good';
-      this.load({ kind: 'preset', name: 'box-good' });
+      // A bad link: say what was wrong, then start with what can be used.
+      const preset = this.source.kind === 'preset' ? this.source.name : DEFAULT_PRESET;
+      let fallback: Source = { kind: 'preset', name: preset };
+      try {
+        build(fallback).free();
+      } catch {
+        fallback = { kind: 'preset', name: DEFAULT_PRESET };
+      }
+      this.params = { preset: fallback.name };
+      this.showError(`The link's setup could not be restored: ${message(e)}. Started ${fallback.name} with its own settings.`);
+      this.load(fallback);
     }
   }
 
@@ -345,6 +358,7 @@ export class App {
     };
     $<HTMLSelectElement>('preset').value = this.source.kind === 'preset' ? this.source.name : '';
     $<HTMLSelectElement>('method').value = s.method();
+    $<HTMLSelectElement>('method').disabled = this.runs.length > 1;
     set('maxStep', s.maxStep());
     set('timeScale', s.timeScale());
     $<HTMLInputElement>('fixedStep').checked = s.fixedStep();
@@ -383,12 +397,9 @@ export class App {
     const next = { ...this.params, ...change };
     try {
       for (const r of this.runs) apply(r.sim, change as Params, this.runs.length > 1 ? r.sim.method() : undefined);
-      if (change.stiffness !== undefined || change.damping !== undefined) {
-        for (const r of this.runs) r.sim.setAllSprings(next.stiffness ?? r.sim.springStiffness(), next.damping ?? r.sim.springDamping());
-      }
       this.params = next;
     } catch (e) {
-      this.showError(String(e));
+      this.showError(message(e));
     }
     this.syncControls();
     this.writeUrl();
@@ -454,7 +465,7 @@ export class App {
       try {
         for (const r of this.runs) for (const i of r.sim.selection()) r.sim.setMass(i, m);
       } catch (e) {
-        this.showError(String(e));
+        this.showError(message(e));
       }
     });
     $('pin').addEventListener('click', () => this.pin(true));
@@ -480,7 +491,7 @@ export class App {
       $('error').hidden = true;
       return true;
     } catch (e) {
-      this.showError(String((e as Error).message ?? e));
+      this.showError(message(e));
       return false;
     }
   }
@@ -499,7 +510,7 @@ export class App {
       for (const r of this.runs) r.sim.connectSelected();
       this.syncControls();
     } catch (e) {
-      this.showError(String(e));
+      this.showError(message(e));
     }
   }
 
