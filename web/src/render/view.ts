@@ -137,6 +137,7 @@ export class View {
   private bodies: Body[] = [];
   private world = new THREE.Group();
   private boxKey = '';
+  private mouseLine: THREE.Line;
 
   constructor(readonly canvas: HTMLCanvasElement) {
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: !softwareRenderer(), preserveDrawingBuffer: true });
@@ -147,6 +148,13 @@ export class View {
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.enableDamping = false;
     this.scene.add(this.world);
+    this.mouseLine = new THREE.Line(
+      new THREE.BufferGeometry().setAttribute('position', new THREE.BufferAttribute(new Float32Array(6), 3)),
+      new THREE.LineBasicMaterial({ color: 0xffd84a }),
+    );
+    this.mouseLine.visible = false;
+    this.mouseLine.frustumCulled = false;
+    this.scene.add(this.mouseLine);
     this.resize();
     window.addEventListener('resize', () => this.resize());
   }
@@ -207,6 +215,19 @@ export class View {
     this.camera.far = r * 50;
     this.camera.updateProjectionMatrix();
     this.controls.update();
+  }
+
+  /** Shows the mouse spring from the dragged particle to the cursor's point, or hides it. */
+  setMouseSpring(from: THREE.Vector3 | null, to: THREE.Vector3 | null): void {
+    if (!from || !to) {
+      this.mouseLine.visible = false;
+      return;
+    }
+    const attr = this.mouseLine.geometry.attributes.position as THREE.BufferAttribute;
+    attr.setXYZ(0, from.x, from.y, from.z);
+    attr.setXYZ(1, to.x, to.y, to.z);
+    attr.needsUpdate = true;
+    this.mouseLine.visible = true;
   }
 
   draw(sims: Sim[], selection: number[]): void {

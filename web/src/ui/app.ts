@@ -63,7 +63,7 @@ export class App {
   generation = 0;
   private lastFrame = 0;
   private keys = new Set<string>();
-  private drag: { through: THREE.Vector3; pointer: number } | null = null;
+  private drag: { through: THREE.Vector3; pointer: number; particle: number; target: THREE.Vector3 | null } | null = null;
   private down: { x: number; y: number; picked: boolean } | null = null;
   readonly plots: { energy: Plot; step: Plot; evals: Plot; time: Plot };
 
@@ -228,6 +228,13 @@ export class App {
       }
     }
     this.simMs = 0.9 * this.simMs + 0.1 * ms;
+    if (this.drag?.target) {
+      const x = positions(this.sim);
+      const i = this.drag.particle;
+      this.view.setMouseSpring(new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]), this.drag.target);
+    } else {
+      this.view.setMouseSpring(null, null);
+    }
     this.view.draw(
       this.runs.map((r) => r.sim),
       Array.from(this.sim.selection()),
@@ -573,7 +580,7 @@ export class App {
         this.view.controls.enabled = false;
         for (const r of this.runs) r.sim.select(i, e.shiftKey);
         const x = positions(this.sim);
-        this.drag = { through: new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]), pointer: e.pointerId };
+        this.drag = { through: new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]), pointer: e.pointerId, particle: i, target: null };
         canvas.setPointerCapture(e.pointerId);
       },
       { capture: true },
@@ -582,7 +589,10 @@ export class App {
       if (!this.drag || e.pointerId !== this.drag.pointer) return;
       const p = local(e);
       const hit = this.view.viewPlanePoint(p.x, p.y, this.drag.through);
-      if (hit) for (const r of this.runs) r.sim.setMouseTarget(hit.x, hit.y, hit.z);
+      if (hit) {
+        this.drag.target = hit;
+        for (const r of this.runs) r.sim.setMouseTarget(hit.x, hit.y, hit.z);
+      }
     });
     const up = (e: PointerEvent) => {
       if (this.drag && e.pointerId === this.drag.pointer) {
