@@ -3,7 +3,7 @@
 //! CLI's `figures`, `convergence` and `stability` commands and the tests call these.
 //!
 //! - [`problems`]: the Brusselator, the Kepler problem, linear and nonlinear oscillators, decay;
-//! - [`mod@solve`]: a driver that integrates any [`Ode`] over an interval and counts what it did;
+//! - [`mod@solve`]: a driver that integrates any [`Ode`](crate::integrate::Ode) over an interval and counts what it did;
 //! - [`mod@convergence`]: error at a final time against the step, and the fitted order;
 //! - [`stability`]: the largest stable step on a linear test problem, by bisection;
 //! - [`work_precision`]: error against right-hand-side evaluations;
@@ -21,5 +21,3 @@ pub use problems::{Brusselator, Decay, Duffing, Kepler, Oscillator};
 pub use solve::{integrate, Run};
 pub use stability::{stability_limit, StabilityProblem};
 
-#[allow(unused_imports)]
-use crate::integrate::Ode;
