@@ -85,6 +85,36 @@ test('the page draws the world and the particles on the canvas', async () => {
   await page.close();
 });
 
+test('the camera orbits, pans and zooms; a drag on empty space selects nothing', async () => {
+  const page = await open(context, server.url, 'preset=box-good');
+  const camera = () =>
+    page.evaluate(() => {
+      const { camera, controls } = window.softstep.app.view;
+      return { p: camera.position.toArray(), t: controls.target.toArray(), d: camera.position.distanceTo(controls.target) };
+    });
+  const c0 = await camera();
+  await page.mouse.move(60, 700);
+  await page.mouse.down();
+  await page.mouse.move(260, 650, { steps: 8 });
+  await page.mouse.up();
+  const c1 = await camera();
+  assert.ok(Math.hypot(...c1.p.map((v, k) => v - c0.p[k])) > 1, 'a left drag orbits the camera');
+  assert.ok(Math.abs(c1.d - c0.d) < 1e-6 * c0.d, 'orbiting keeps the distance');
+  assert.deepEqual(await page.evaluate(() => Array.from(window.softstep.app.sim.selection())), []);
+  await page.mouse.move(60, 700);
+  await page.mouse.wheel(0, 600);
+  await page.waitForTimeout(100);
+  const c2 = await camera();
+  assert.ok(c2.d > c1.d * 1.05, `the wheel zooms out (${c1.d} → ${c2.d})`);
+  await page.mouse.down({ button: 'right' });
+  await page.mouse.move(200, 600, { steps: 8 });
+  await page.mouse.up({ button: 'right' });
+  const c3 = await camera();
+  assert.ok(Math.hypot(...c3.t.map((v, k) => v - c2.t[k])) > 0.1, 'a right drag pans the target');
+  await screenshot(page, 'camera');
+  await page.close();
+});
+
 test('gona-blow under euler shows Kaboom; after switching to RK4 and reset it survives 60 s', async () => {
   const page = await open(context, server.url, 'preset=gona-blow&method=euler');
   await page.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
