@@ -191,6 +191,18 @@ fn run_reports_accepted_and_rejected_steps_and_the_step_range() {
         tight["accepted_steps"].as_u64() > loose["accepted_steps"].as_u64(),
         "a tighter tolerance takes more steps"
     );
+    let implicit = json(&[
+        "run",
+        "cloth-16",
+        "--integrator",
+        "implicit-euler",
+        "--dt",
+        "0.01",
+        "--duration",
+        "0.1",
+        "--json",
+    ]);
+    assert!(implicit["solver_iterations"].as_u64().unwrap() > 0, "{implicit}");
     let (code, _, err) = softstep(&["run", "pendulum", "--rtol", "-1"]);
     assert_eq!(code, 2, "{err}");
 }

@@ -63,6 +63,8 @@ pub struct Report {
     /// Smallest and largest integrator step taken, s.
     pub step_min: f64,
     pub step_max: f64,
+    /// Inner linear-solver (conjugate-gradient) iterations of the implicit methods.
+    pub solver_iterations: u64,
     pub force_evaluations: u64,
     pub contacts: u64,
     pub exploded: bool,
@@ -162,6 +164,7 @@ pub fn report(
         rejected_steps: stats.rejected_steps,
         step_min: if stats.accepted_steps > 0 { stats.min_step } else { 0.0 },
         step_max: stats.max_step,
+        solver_iterations: stats.solver_iterations,
         force_evaluations: stats.force_evaluations,
         contacts: stats.contacts,
         exploded: outcome.explosion.is_some(),
@@ -190,8 +193,8 @@ fn print_summary(r: &Report) {
         r.scene, r.integrator, r.dt, r.duration, r.steps, r.force_evaluations
     );
     println!(
-        "integrator steps: {} accepted, {} rejected, step range {:.3e} .. {:.3e} s",
-        r.accepted_steps, r.rejected_steps, r.step_min, r.step_max
+        "integrator steps: {} accepted, {} rejected, step range {:.3e} .. {:.3e} s; {} solver iterations",
+        r.accepted_steps, r.rejected_steps, r.step_min, r.step_max, r.solver_iterations
     );
     match (&r.exploded_at, &r.reason) {
         (Some(t), Some(why)) => println!("EXPLODED at t = {t:.4} s: {why}"),
