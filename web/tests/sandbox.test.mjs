@@ -82,6 +82,17 @@ test('the page draws the world and the particles on the canvas', async () => {
   assert.ok(px.drawn > 0.02 * px.total, `only ${px.drawn} of ${px.total} pixels differ from the background`);
   assert.ok(px.bright > 30, `particles and springs should draw bright pixels, got ${px.bright}`);
   assert.deepEqual(page.softstepErrors, []);
+  // Any preset by name, sized ones included; an unknown name is an error that lists the presets.
+  await page.fill('#preset-name', 'rope-7');
+  await page.press('#preset-name', 'Enter');
+  await page.waitForFunction(() => window.softstep.app.sim.name === 'rope-7');
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.particleCount()), 7);
+  assert.ok(page.url().includes('preset=rope-7'), page.url());
+  await page.fill('#preset-name', 'jelly-3');
+  await page.press('#preset-name', 'Enter');
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.textContent('#error-text'), /jelly-3.*box-good/);
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.name), 'rope-7');
   await page.close();
 });
 

@@ -419,6 +419,15 @@ export class App {
       this.params.preset = name;
       this.tryLoad({ kind: 'preset', name });
     });
+    $('preset-name').addEventListener('change', () => {
+      const input = $<HTMLInputElement>('preset-name');
+      const name = input.value.trim();
+      if (!name) return;
+      const sel = $<HTMLSelectElement>('preset');
+      if (![...sel.options].some((o) => o.value === name)) sel.add(new Option(name, name));
+      this.params.preset = name;
+      if (this.tryLoad({ kind: 'preset', name })) input.value = '';
+    });
     $('method').addEventListener('change', () => {
       const m = $<HTMLSelectElement>('method').value;
       if (this.runs.length > 1) return;
