@@ -9,9 +9,10 @@ cd "$root"
 
 if [ ! -x /usr/bin/chromium ]; then
   echo "test-web: installing Debian's chromium"
+  if [ "$(id -u)" != 0 ]; then SUDO=sudo; else SUDO=; fi
   export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq chromium >/dev/null
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq chromium >/dev/null
 fi
 
 if [ "${SKIP_WEB_BUILD:-0}" != 1 ]; then
