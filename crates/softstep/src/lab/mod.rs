@@ -20,4 +20,3 @@ pub use convergence::{convergence, fit_slope, ConvergencePoint};
 pub use problems::{Brusselator, Decay, Duffing, Kepler, Oscillator};
 pub use solve::{integrate, Run};
 pub use stability::{stability_limit, StabilityProblem};
-
