@@ -82,6 +82,47 @@ test('the page draws the world and the particles on the canvas', async () => {
   assert.ok(px.drawn > 0.02 * px.total, `only ${px.drawn} of ${px.total} pixels differ from the background`);
   assert.ok(px.bright > 30, `particles and springs should draw bright pixels, got ${px.bright}`);
   assert.deepEqual(page.softstepErrors, []);
+  // Any preset by name, sized ones included; an unknown name is an error that lists the presets.
+  await page.fill('#preset-name', 'rope-7');
+  await page.press('#preset-name', 'Enter');
+  await page.waitForFunction(() => window.softstep.app.sim.name === 'rope-7');
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.particleCount()), 7);
+  assert.ok(page.url().includes('preset=rope-7'), page.url());
+  await page.fill('#preset-name', 'jelly-3');
+  await page.press('#preset-name', 'Enter');
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.textContent('#error-text'), /jelly-3.*box-good/);
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.name), 'rope-7');
+  await page.close();
+});
+
+test('the camera orbits, pans and zooms; a drag on empty space selects nothing', async () => {
+  const page = await open(context, server.url, 'preset=box-good');
+  const camera = () =>
+    page.evaluate(() => {
+      const { camera, controls } = window.softstep.app.view;
+      return { p: camera.position.toArray(), t: controls.target.toArray(), d: camera.position.distanceTo(controls.target) };
+    });
+  const c0 = await camera();
+  await page.mouse.move(60, 700);
+  await page.mouse.down();
+  await page.mouse.move(260, 650, { steps: 8 });
+  await page.mouse.up();
+  const c1 = await camera();
+  assert.ok(Math.hypot(...c1.p.map((v, k) => v - c0.p[k])) > 1, 'a left drag orbits the camera');
+  assert.ok(Math.abs(c1.d - c0.d) < 1e-6 * c0.d, 'orbiting keeps the distance');
+  assert.deepEqual(await page.evaluate(() => Array.from(window.softstep.app.sim.selection())), []);
+  await page.mouse.move(60, 700);
+  await page.mouse.wheel(0, 600);
+  await page.waitForTimeout(100);
+  const c2 = await camera();
+  assert.ok(c2.d > c1.d * 1.05, `the wheel zooms out (${c1.d} → ${c2.d})`);
+  await page.mouse.down({ button: 'right' });
+  await page.mouse.move(200, 600, { steps: 8 });
+  await page.mouse.up({ button: 'right' });
+  const c3 = await camera();
+  assert.ok(Math.hypot(...c3.t.map((v, k) => v - c2.t[k])) > 0.1, 'a right drag pans the target');
+  await screenshot(page, 'camera');
   await page.close();
 });
 
@@ -279,7 +320,7 @@ test('a malformed scene file shows a clear error and the page keeps working', as
     window.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
   });
   await page.waitForSelector('#error:not([hidden])');
-  assert.match(await page.textContent('#error-text'), /junk\.json.*line 1/);
+  assert.match(await page.textContent('#error-text'), /^junk\.json: \S/, 'names the dropped file and says what is wrong');
   assert.equal(await page.evaluate(() => window.softstep.app.sim.name), 'pendulum');
   await page.close();
 });
@@ -360,6 +401,21 @@ test('a URL with parameters restores them', async () => {
   await page.fill('#friction', '0.45');
   await page.press('#friction', 'Enter');
   await page.waitForFunction(() => location.search.includes('friction=0.45'));
+  await page.close();
+});
+
+test('a URL with a bad value says so and the page still starts', async () => {
+  const page = await open(context, server.url, 'preset=box-bad&maxStep=-1&drag=0.5');
+  await page.waitForSelector('#error:not([hidden])');
+  const text = await page.textContent('#error-text');
+  await screenshot(page, 'url-bad-value');
+  assert.match(text, /max step/);
+  assert.match(text, /-1/);
+  const sim = await page.evaluate(() => ({ name: window.softstep.app.sim.name, h: window.softstep.app.sim.maxStep() }));
+  assert.deepEqual(sim, { name: 'box-bad', h: 0.01 }, 'the preset starts with its own settings');
+  const t0 = await simTime(page);
+  await page.waitForTimeout(300);
+  assert.ok((await simTime(page)) > t0);
   await page.close();
 });
 

@@ -14,7 +14,7 @@ import {
   type Sim,
   type Source,
 } from '../engine';
-import { apply, DEFAULT_USER_FORCE, fromQuery, toQuery, type Params } from '../engine/params';
+import { apply, DEFAULT_PRESET, DEFAULT_USER_FORCE, fromQuery, toQuery, type Params } from '../engine/params';
 import { View } from '../render/view';
 import { Plot } from './plot';
 
@@ -34,6 +34,11 @@ interface Run {
   evals: number;
   /** Accepted integrator steps counted at the last frame. */
   accepted: number;
+}
+
+/** The text of a thrown value (the engine throws strings, the page Errors). */
+function message(e: unknown): string {
+  return e instanceof Error ? e.message : String(e);
 }
 
 const $ = <T extends HTMLElement = HTMLElement>(id: string): T => {
@@ -58,7 +63,7 @@ export class App {
   generation = 0;
   private lastFrame = 0;
   private keys = new Set<string>();
-  private drag: { through: THREE.Vector3; pointer: number } | null = null;
+  private drag: { through: THREE.Vector3; pointer: number; particle: number; target: THREE.Vector3 | null } | null = null;
   private down: { x: number; y: number; picked: boolean } | null = null;
   readonly plots: { energy: Plot; step: Plot; evals: Plot; time: Plot };
 
@@ -80,9 +85,17 @@ export class App {
     try {
       this.load(this.source);
     } catch (e) {
-      this.showError(String((e as Error).message));
-      this.params.preset = 'box-good';
-      this.load({ kind: 'preset', name: 'box-good' });
+      // A bad link: say what was wrong, then start with what can be used.
+      const preset = this.source.kind === 'preset' ? this.source.name : DEFAULT_PRESET;
+      let fallback: Source = { kind: 'preset', name: preset };
+      try {
+        build(fallback).free();
+      } catch {
+        fallback = { kind: 'preset', name: DEFAULT_PRESET };
+      }
+      this.params = { preset: fallback.name };
+      this.showError(`The link's setup could not be restored: ${message(e)}. Started ${fallback.name} with its own settings.`);
+      this.load(fallback);
     }
   }
 
@@ -215,6 +228,13 @@ export class App {
       }
     }
     this.simMs = 0.9 * this.simMs + 0.1 * ms;
+    if (this.drag?.target) {
+      const x = positions(this.sim);
+      const i = this.drag.particle;
+      this.view.setMouseSpring(new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]), this.drag.target);
+    } else {
+      this.view.setMouseSpring(null, null);
+    }
     this.view.draw(
       this.runs.map((r) => r.sim),
       Array.from(this.sim.selection()),
@@ -345,6 +365,7 @@ export class App {
     };
     $<HTMLSelectElement>('preset').value = this.source.kind === 'preset' ? this.source.name : '';
     $<HTMLSelectElement>('method').value = s.method();
+    $<HTMLSelectElement>('method').disabled = this.runs.length > 1;
     set('maxStep', s.maxStep());
     set('timeScale', s.timeScale());
     $<HTMLInputElement>('fixedStep').checked = s.fixedStep();
@@ -383,12 +404,9 @@ export class App {
     const next = { ...this.params, ...change };
     try {
       for (const r of this.runs) apply(r.sim, change as Params, this.runs.length > 1 ? r.sim.method() : undefined);
-      if (change.stiffness !== undefined || change.damping !== undefined) {
-        for (const r of this.runs) r.sim.setAllSprings(next.stiffness ?? r.sim.springStiffness(), next.damping ?? r.sim.springDamping());
-      }
       this.params = next;
     } catch (e) {
-      this.showError(String(e));
+      this.showError(message(e));
     }
     this.syncControls();
     this.writeUrl();
@@ -400,6 +418,15 @@ export class App {
       const name = $<HTMLSelectElement>('preset').value;
       this.params.preset = name;
       this.tryLoad({ kind: 'preset', name });
+    });
+    $('preset-name').addEventListener('change', () => {
+      const input = $<HTMLInputElement>('preset-name');
+      const name = input.value.trim();
+      if (!name) return;
+      const sel = $<HTMLSelectElement>('preset');
+      if (![...sel.options].some((o) => o.value === name)) sel.add(new Option(name, name));
+      this.params.preset = name;
+      if (this.tryLoad({ kind: 'preset', name })) input.value = '';
     });
     $('method').addEventListener('change', () => {
       const m = $<HTMLSelectElement>('method').value;
@@ -454,7 +481,7 @@ export class App {
       try {
         for (const r of this.runs) for (const i of r.sim.selection()) r.sim.setMass(i, m);
       } catch (e) {
-        this.showError(String(e));
+        this.showError(message(e));
       }
     });
     $('pin').addEventListener('click', () => this.pin(true));
@@ -480,7 +507,7 @@ export class App {
       $('error').hidden = true;
       return true;
     } catch (e) {
-      this.showError(String((e as Error).message ?? e));
+      this.showError(message(e));
       return false;
     }
   }
@@ -499,7 +526,7 @@ export class App {
       for (const r of this.runs) r.sim.connectSelected();
       this.syncControls();
     } catch (e) {
-      this.showError(String(e));
+      this.showError(message(e));
     }
   }
 
@@ -562,7 +589,7 @@ export class App {
         this.view.controls.enabled = false;
         for (const r of this.runs) r.sim.select(i, e.shiftKey);
         const x = positions(this.sim);
-        this.drag = { through: new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]), pointer: e.pointerId };
+        this.drag = { through: new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]), pointer: e.pointerId, particle: i, target: null };
         canvas.setPointerCapture(e.pointerId);
       },
       { capture: true },
@@ -571,7 +598,10 @@ export class App {
       if (!this.drag || e.pointerId !== this.drag.pointer) return;
       const p = local(e);
       const hit = this.view.viewPlanePoint(p.x, p.y, this.drag.through);
-      if (hit) for (const r of this.runs) r.sim.setMouseTarget(hit.x, hit.y, hit.z);
+      if (hit) {
+        this.drag.target = hit;
+        for (const r of this.runs) r.sim.setMouseTarget(hit.x, hit.y, hit.z);
+      }
     });
     const up = (e: PointerEvent) => {
       if (this.drag && e.pointerId === this.drag.pointer) {
