@@ -100,7 +100,10 @@ pub fn accelerations<const MEASURE: bool>(
             (0..n).filter(|&i| inv_mass[i] > 0.0).map(|i| env.drag * v[i].length_squared()).sum();
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     spring_forces::<MEASURE>(model, x, v, a, &mut totals);
+    #[cfg(target_arch = "wasm32")]
+    spring_forces_scalar::<MEASURE>(model, x, v, a, &mut totals);
 
     // The user force and the mouse spring.
     if !ext.user_particles.is_empty() && ext.user_force != DVec3::ZERO {
@@ -137,7 +140,8 @@ pub fn accelerations<const MEASURE: bool>(
 /// Springs evaluated side by side: their square roots and divisions share vector instructions.
 const LANES: usize = 8;
 
-/// Adds every spring's force to `f`. The hot loop of the engine.
+/// Adds every spring's force to `f`. The hot loop of the engine (natively; wasm uses
+/// [`spring_forces_scalar`], the same arithmetic in the same order).
 ///
 /// Two things make it fast, neither changes a bit of the result:
 /// - the square root and division of each spring (the divider's throughput bounds a scalar loop)
@@ -148,6 +152,7 @@ const LANES: usize = 8;
 ///   summed in a register over the run and stored once ([`Scatter`]), which breaks the
 ///   store-to-load chain through memory a naive `f[a] -= F` puts on every spring.
 #[inline(always)]
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
 fn spring_forces<const MEASURE: bool>(
     model: &Model,
     x: &[DVec3],
@@ -275,6 +280,56 @@ fn lengths(len2: [f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
         }
     }
     (len, inv)
+}
+
+/// [`spring_forces`] one spring at a time, for wasm: the same operations in the same order
+/// (scalar and vector square roots and divisions round alike; the same [`Scatter`] run sums), so
+/// the same bits. In wasm the lane buffers and software pipelining cost more than they save:
+/// jello-10 under RK4 at 10 steps a frame took 5.0–5.2 ms a frame with them in headless
+/// Chromium and 4.1–4.3 ms without (native 3.2 ms), measured by scripts/bench-web.sh's loop.
+#[inline(always)]
+#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+fn spring_forces_scalar<const MEASURE: bool>(
+    model: &Model,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    let springs = model.springs();
+    let Some(first) = springs.first() else { return };
+    let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
+    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
+    for (s, sp) in springs.iter().enumerate() {
+        let (a, b) = (sp.a as usize, sp.b as usize);
+        debug_assert!(a < x.len() && b < x.len() && a != b);
+        // SAFETY: as in `Lanes::gather`.
+        let (d, dv) =
+            unsafe { (*x.get_unchecked(a) - *x.get_unchecked(b), *v.get_unchecked(a) - *v.get_unchecked(b)) };
+        let len2 = d.length_squared();
+        let len = len2.sqrt();
+        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
+        let stretch = len - sp.rest_length;
+        let rate = dv.dot(d) * inv_len; // d|d|/dt
+        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
+                                                                                  // SAFETY: as in `Lanes::gather`.
+        unsafe { scatter.add(sp, force) };
+        if MEASURE {
+            energy += 0.5 * sp.stiffness * stretch * stretch;
+            damping_power += sp.damping * rate * rate;
+            if sp.rest_length > 0.0 && len > max_stretch * sp.rest_length {
+                max_stretch = len / sp.rest_length;
+                max_spring = s as u32;
+            }
+        }
+    }
+    scatter.flush();
+    if MEASURE {
+        totals.spring_energy = energy;
+        totals.damping_power = damping_power;
+        totals.max_stretch = max_stretch;
+        totals.max_stretch_spring = max_spring;
+    }
 }
 
 /// Adds spring forces into `f`, keeping the running sum for the current first particle.
