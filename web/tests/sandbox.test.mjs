@@ -96,6 +96,47 @@ test('the page draws the world and the particles on the canvas', async () => {
   await page.close();
 });
 
+test('springs are coloured by strain: red in tension, blue in compression', async () => {
+  const page = await open(context, server.url, 'preset=box-good');
+  const scene = {
+    format: 'softstep-scene/1',
+    name: 'strain',
+    particles: [
+      { position: [-3, 0, 0], pinned: true },
+      { position: [0, 0, 0], pinned: true },
+      { position: [0, 3, 0], pinned: true },
+    ],
+    springs: [
+      { a: 0, b: 1, stiffness: 1, damping: 0, rest_length: 6 },
+      { a: 1, b: 2, stiffness: 1, damping: 0, rest_length: 1.5 },
+    ],
+    environment: { gravity: [0, 0, 0] },
+  };
+  await page.setInputFiles('#file', { name: 'strain.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(scene)) });
+  await page.waitForFunction(() => window.softstep.app.sim.name === 'strain');
+  await page.waitForTimeout(300);
+  const counts = await page.evaluate(() => {
+    const src = document.getElementById('view');
+    const c = document.createElement('canvas');
+    c.width = src.width;
+    c.height = src.height;
+    const ctx = c.getContext('2d');
+    ctx.drawImage(src, 0, 0);
+    const d = ctx.getImageData(0, 0, c.width, c.height).data;
+    let red = 0;
+    let blue = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i] > 200 && d[i + 1] < 110 && d[i + 2] < 110) red++;
+      if (d[i + 2] > 200 && d[i] < 110 && d[i + 1] < 160) blue++;
+    }
+    return { red, blue };
+  });
+  await screenshot(page, 'strain-colours');
+  assert.ok(counts.red > 30, `the stretched spring is red (${counts.red} px)`);
+  assert.ok(counts.blue > 30, `the compressed spring is blue (${counts.blue} px)`);
+  await page.close();
+});
+
 test('the camera orbits, pans and zooms; a drag on empty space selects nothing', async () => {
   const page = await open(context, server.url, 'preset=box-good');
   const camera = () =>
