@@ -114,7 +114,7 @@ pub fn accelerations_with<const MEASURE: bool>(
 
     match parallel {
         Some(p) if p.workers() > 1 => p.spring_forces::<MEASURE>(model.springs(), x, v, a, &mut totals),
-        _ => spring_forces::<MEASURE>(model.springs(), 0, x, v, a, &mut totals),
+        _ => serial_spring_forces::<MEASURE>(model.springs(), 0, x, v, a, &mut totals),
     }
 
     // The user force and the mouse spring.
@@ -152,7 +152,8 @@ pub fn accelerations_with<const MEASURE: bool>(
 /// Springs evaluated side by side: their square roots and divisions share vector instructions.
 const LANES: usize = 8;
 
-/// Adds every spring's force to `f`. The hot loop of the engine.
+/// Adds every spring's force to `f`. The hot loop of the engine (natively; wasm uses
+/// [`spring_forces_scalar`], the same arithmetic in the same order).
 ///
 /// Two things make it fast, neither changes a bit of the result:
 /// - the square root and division of each spring (the divider's throughput bounds a scalar loop)
@@ -163,6 +164,7 @@ const LANES: usize = 8;
 ///   summed in a register over the run and stored once ([`Scatter`]), which breaks the
 ///   store-to-load chain through memory a naive `f[a] -= F` puts on every spring.
 #[inline(always)]
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
 fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],
     first_index: usize,
@@ -250,7 +252,7 @@ impl ParallelForces {
         f: &mut [DVec3],
         totals: &mut ForceTotals,
     ) {
-        spring_forces::<MEASURE>(springs, 0, x, v, f, totals)
+        serial_spring_forces::<MEASURE>(springs, 0, x, v, f, totals)
     }
 }
 
@@ -293,13 +295,13 @@ impl ParallelForces {
         self.pool.install(|| {
             let (own, rest) = sums.split_first_mut().expect("one worker at least");
             rayon::join(
-                || spring_forces::<MEASURE>(&springs[..chunk.min(springs.len())], 0, x, v, f, own),
+                || serial_spring_forces::<MEASURE>(&springs[..chunk.min(springs.len())], 0, x, v, f, own),
                 || {
                     partial.par_iter_mut().zip(rest.par_iter_mut()).enumerate().for_each(|(k, (buf, t))| {
                         buf.fill(DVec3::ZERO);
                         let start = ((k + 1) * chunk).min(springs.len());
                         let end = ((k + 2) * chunk).min(springs.len());
-                        spring_forces::<MEASURE>(&springs[start..end], start, x, v, buf, t);
+                        serial_spring_forces::<MEASURE>(&springs[start..end], start, x, v, buf, t);
                     })
                 },
             )
@@ -400,6 +402,74 @@ fn lengths(len2: [f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
         }
     }
     (len, inv)
+}
+
+/// [`spring_forces`] one spring at a time, for wasm: the same operations in the same order
+/// (scalar and vector square roots and divisions round alike; the same [`Scatter`] run sums), so
+/// the same bits. In wasm the lane buffers and software pipelining cost more than they save:
+/// jello-10 under RK4 at 10 steps a frame took 5.0–5.2 ms a frame with them in headless
+/// Chromium and 4.1–4.3 ms without (native 3.2 ms), measured by scripts/bench-web.sh's loop.
+#[inline(always)]
+#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+fn spring_forces_scalar<const MEASURE: bool>(
+    springs: &[Spring],
+    first_index: usize,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    let Some(first) = springs.first() else { return };
+    let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
+    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
+    for (s, sp) in springs.iter().enumerate() {
+        let (a, b) = (sp.a as usize, sp.b as usize);
+        debug_assert!(a < x.len() && b < x.len() && a != b);
+        // SAFETY: as in `Lanes::gather`.
+        let (d, dv) =
+            unsafe { (*x.get_unchecked(a) - *x.get_unchecked(b), *v.get_unchecked(a) - *v.get_unchecked(b)) };
+        let len2 = d.length_squared();
+        let len = len2.sqrt();
+        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
+        let stretch = len - sp.rest_length;
+        let rate = dv.dot(d) * inv_len; // d|d|/dt
+        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
+                                                                                  // SAFETY: as in `Lanes::gather`.
+        unsafe { scatter.add(sp, force) };
+        if MEASURE {
+            energy += 0.5 * sp.stiffness * stretch * stretch;
+            damping_power += sp.damping * rate * rate;
+            if sp.rest_length > 0.0 && len > max_stretch * sp.rest_length {
+                max_stretch = len / sp.rest_length;
+                max_spring = (first_index + s) as u32;
+            }
+        }
+    }
+    scatter.flush();
+    if MEASURE {
+        totals.spring_energy += energy;
+        totals.damping_power += damping_power;
+        if max_stretch > totals.max_stretch {
+            totals.max_stretch = max_stretch;
+            totals.max_stretch_spring = max_spring;
+        }
+    }
+}
+
+/// The spring pass on the calling thread: the lane kernel natively, the scalar one in wasm.
+#[inline(always)]
+fn serial_spring_forces<const MEASURE: bool>(
+    springs: &[Spring],
+    first_index: usize,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    #[cfg(not(target_arch = "wasm32"))]
+    spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
+    #[cfg(target_arch = "wasm32")]
+    spring_forces_scalar::<MEASURE>(springs, first_index, x, v, f, totals);
 }
 
 /// Adds spring forces into `f`, keeping the running sum for the current first particle.
