@@ -175,25 +175,7 @@ fn spring_forces<const MEASURE: bool>(
 ) {
     let Some(first) = springs.first() else { return };
     let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
-    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
-    let mut finish = |g: usize, group: &[Spring], lanes: &Lanes| {
-        for (l, sp) in group.iter().enumerate() {
-            let stretch = lanes.len[l] - sp.rest_length;
-            let rate = lanes.dv[l].dot(lanes.d[l]) * lanes.inv_len[l]; // d|d|/dt
-            let force = lanes.d[l] * ((sp.stiffness * stretch + sp.damping * rate) * lanes.inv_len[l]); // on b
-                                                                                                        // SAFETY: as in `Lanes::gather`.
-            unsafe { scatter.add(sp, force) };
-            if MEASURE {
-                energy += 0.5 * sp.stiffness * stretch * stretch;
-                damping_power += sp.damping * rate * rate;
-                // Compare by multiplication; divide only for a new maximum.
-                if sp.rest_length > 0.0 && lanes.len[l] > max_stretch * sp.rest_length {
-                    max_stretch = lanes.len[l] / sp.rest_length;
-                    max_spring = (first_index + g * LANES + l) as u32;
-                }
-            }
-        }
-    };
+    let mut measured = ForceTotals::default();
     // Software pipelining: group g + 1's gathers, square roots and divisions are issued before
     // group g's forces are scattered, so their latency overlaps useful work.
     let mut groups = springs.chunks(LANES).enumerate();
@@ -201,17 +183,17 @@ fn spring_forces<const MEASURE: bool>(
     let mut pending = (0, first_group, Lanes::gather(first_group, x, v));
     for (g, group) in groups {
         let next = Lanes::gather(group, x, v);
-        finish(pending.0, pending.1, &pending.2);
+        pending.2.finish::<MEASURE>(pending.1, first_index + pending.0 * LANES, &mut scatter, &mut measured);
         pending = (g, group, next);
     }
-    finish(pending.0, pending.1, &pending.2);
+    pending.2.finish::<MEASURE>(pending.1, first_index + pending.0 * LANES, &mut scatter, &mut measured);
     scatter.flush();
     if MEASURE {
-        totals.spring_energy += energy;
-        totals.damping_power += damping_power;
-        if max_stretch > totals.max_stretch {
-            totals.max_stretch = max_stretch;
-            totals.max_stretch_spring = max_spring;
+        totals.spring_energy += measured.spring_energy;
+        totals.damping_power += measured.damping_power;
+        if measured.max_stretch > totals.max_stretch {
+            totals.max_stretch = measured.max_stretch;
+            totals.max_stretch_spring = measured.max_stretch_spring;
         }
     }
 }
@@ -352,6 +334,34 @@ impl Lanes {
         }
         let (len, inv_len) = lengths(len2);
         Lanes { d, dv, len, inv_len }
+    }
+
+    /// The forces of `group` (whose first spring has index `first`), scattered; with `MEASURE`,
+    /// its energy, damping power and worst stretch added to `m`.
+    #[inline(always)]
+    fn finish<const MEASURE: bool>(
+        &self,
+        group: &[Spring],
+        first: usize,
+        scatter: &mut Scatter,
+        m: &mut ForceTotals,
+    ) {
+        for (l, sp) in group.iter().enumerate() {
+            let stretch = self.len[l] - sp.rest_length;
+            let rate = self.dv[l].dot(self.d[l]) * self.inv_len[l]; // d|d|/dt
+            let force = self.d[l] * ((sp.stiffness * stretch + sp.damping * rate) * self.inv_len[l]); // on b
+                                                                                                      // SAFETY: as in `Lanes::gather`.
+            unsafe { scatter.add(sp, force) };
+            if MEASURE {
+                m.spring_energy += 0.5 * sp.stiffness * stretch * stretch;
+                m.damping_power += sp.damping * rate * rate;
+                // Compare by multiplication; divide only for a new maximum.
+                if sp.rest_length > 0.0 && self.len[l] > m.max_stretch * sp.rest_length {
+                    m.max_stretch = self.len[l] / sp.rest_length;
+                    m.max_stretch_spring = (first + l) as u32;
+                }
+            }
+        }
     }
 }
 

@@ -96,6 +96,8 @@ struct Scratch {
     f0: Vec<f64>,
     /// The state at the start of the current (sub)step, for contact searches.
     y0: Vec<f64>,
+    /// True while the state still equals `y0` (nothing integrated since the snapshot).
+    at_snapshot: bool,
     /// Particles clear of the walls at the start of the (sub)step.
     free: Vec<bool>,
     /// Stage storage of the integrators.
@@ -303,11 +305,12 @@ impl World {
     /// Stage 1: `f0 = f(t, y)` into the scratch, and a snapshot of `y` for contact searches.
     /// With `MEASURE`, returns the state's energy terms and kernel totals.
     fn accumulate_forces<const MEASURE: bool>(&mut self) -> (EnergyTerms, ForceTotals) {
-        let Scratch { f0, y0, free, parallel, .. } = &mut self.scratch;
+        let Scratch { f0, y0, free, parallel, at_snapshot, .. } = &mut self.scratch;
         let y = self.state.y();
         f0.resize(y.len(), 0.0);
         y0.clear();
         y0.extend_from_slice(y);
+        *at_snapshot = true;
         let half = y.len() / 2;
         let (x, v) = (self.state.x(), self.state.v());
         let (dx, dv) = f0.split_at_mut(half);
@@ -335,10 +338,13 @@ impl World {
 
     /// Stage 2: integrates from the snapshot `y0` (with `f0`) over `h`, into the state.
     fn integrate(&mut self, h: f64) -> StepReport {
-        let Scratch { f0, y0, stages, parallel, .. } = &mut self.scratch;
+        let Scratch { f0, y0, stages, parallel, at_snapshot, .. } = &mut self.scratch;
         let t = self.state.t;
         let y = self.state.y_mut();
-        y.copy_from_slice(y0);
+        if !*at_snapshot {
+            y.copy_from_slice(y0);
+        }
+        *at_snapshot = false;
         let mut sys = ParticleSystem::new(&self.model, &self.external);
         sys.parallel = parallel.as_mut();
         let report = self
