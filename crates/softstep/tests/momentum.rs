@@ -76,3 +76,15 @@ fn pinned_particle_never_moves() {
         assert_eq!(w.state().v()[0], DVec3::ZERO, "{method} gave the pinned particle a velocity");
     }
 }
+
+#[test]
+fn a_spring_whose_ends_coincide_exerts_no_force_and_no_nan() {
+    let mut scene = common::scene("pendulum");
+    scene.particles[1].position = scene.particles[0].position; // both ends at the pivot
+    scene.springs[0].rest_length = Some(1.0);
+    scene.environment.gravity = [0.0; 3];
+    let mut w = common::world(&scene, Method::Rk4);
+    w.step(1e-3).expect("no explosion, no NaN");
+    assert!(w.state().is_finite());
+    assert_eq!(w.state().v()[1], DVec3::ZERO, "no direction, so no force");
+}
