@@ -19,12 +19,15 @@ if [ "${SKIP_WEB_BUILD:-0}" != 1 ]; then
   scripts/build-web.sh
 fi
 echo "test-web: building the native side of the determinism test"
-cargo build --release -p softstep-wasm --example native_hash
-export NATIVE_HASH="$root/target/release/examples/native_hash"
+# The native side builds with the `ci` profile `make test` already built (optimised, no LTO): the
+# determinism test compares bits, which do not depend on the optimisation settings.
+profile="${NATIVE_PROFILE:-ci}"
+cargo build --profile "$profile" -p softstep-wasm --example native_hash
+export NATIVE_HASH="$root/target/$profile/examples/native_hash"
 if [ -f crates/softstep-cli/Cargo.toml ] && [ -z "${SOFTSTEP_CLI:-}" ]; then
   echo "test-web: building the CLI for the determinism test against \`softstep run --json\`"
-  cargo build --release -p softstep-cli
-  export SOFTSTEP_CLI="$root/target/release/softstep"
+  cargo build --profile "$profile" -p softstep-cli
+  export SOFTSTEP_CLI="$root/target/$profile/softstep"
 fi
 
 mkdir -p target/web-tests
