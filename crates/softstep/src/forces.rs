@@ -175,7 +175,7 @@ fn spring_forces<const MEASURE: bool>(
 ) {
     let Some(first) = springs.first() else { return };
     let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
-    let mut measured = ForceTotals::default();
+    let mut measured = Measured::default();
     // Software pipelining: group g + 1's gathers, square roots and divisions are issued before
     // group g's forces are scattered, so their latency overlaps useful work.
     let mut groups = springs.chunks(LANES).enumerate();
@@ -189,13 +189,23 @@ fn spring_forces<const MEASURE: bool>(
     pending.2.finish::<MEASURE>(pending.1, first_index + pending.0 * LANES, &mut scatter, &mut measured);
     scatter.flush();
     if MEASURE {
-        totals.spring_energy += measured.spring_energy;
-        totals.damping_power += measured.damping_power;
+        totals.spring_energy += measured.energy.iter().sum::<f64>();
+        totals.damping_power += measured.damping_power.iter().sum::<f64>();
         if measured.max_stretch > totals.max_stretch {
             totals.max_stretch = measured.max_stretch;
             totals.max_stretch_spring = measured.max_stretch_spring;
         }
     }
+}
+
+/// The measuring kernel's running sums, one per lane so consecutive springs do not wait on each
+/// other's additions.
+#[derive(Default)]
+struct Measured {
+    energy: [f64; LANES],
+    damping_power: [f64; LANES],
+    max_stretch: f64,
+    max_stretch_spring: u32,
 }
 
 /// The spring pass split over a thread pool: the springs are cut into one contiguous range per
@@ -344,7 +354,7 @@ impl Lanes {
         group: &[Spring],
         first: usize,
         scatter: &mut Scatter,
-        m: &mut ForceTotals,
+        m: &mut Measured,
     ) {
         for (l, sp) in group.iter().enumerate() {
             let stretch = self.len[l] - sp.rest_length;
@@ -353,8 +363,8 @@ impl Lanes {
                                                                                                       // SAFETY: as in `Lanes::gather`.
             unsafe { scatter.add(sp, force) };
             if MEASURE {
-                m.spring_energy += 0.5 * sp.stiffness * stretch * stretch;
-                m.damping_power += sp.damping * rate * rate;
+                m.energy[l] += 0.5 * sp.stiffness * stretch * stretch;
+                m.damping_power[l] += sp.damping * rate * rate;
                 // Compare by multiplication; divide only for a new maximum.
                 if sp.rest_length > 0.0 && self.len[l] > m.max_stretch * sp.rest_length {
                     m.max_stretch = self.len[l] / sp.rest_length;
