@@ -42,8 +42,14 @@ pub struct Report {
     pub duration: f64,
     pub nominal_order: u32,
     pub measured_order: f64,
+    /// True when every error is within a few hundred ulps of the state's size: the motion is too
+    /// simple (free fall, rigid drift) for the method to make an error, and the slope means nothing.
+    pub at_round_off: bool,
     pub points: Vec<ConvergencePoint>,
 }
+
+/// Errors below this (relative to 1 m, the scale of every preset) are round-off, not truncation.
+const ROUND_OFF: f64 = 1e-11;
 
 /// Runs the command.
 pub fn main(args: Args) -> CliResult {
@@ -61,6 +67,7 @@ pub fn main(args: Args) -> CliResult {
         duration: args.duration,
         nominal_order: m.order,
         measured_order: m.slope,
+        at_round_off: m.points.iter().all(|p| p.error < ROUND_OFF),
         points: m.points,
     };
     if args.json {
@@ -75,6 +82,13 @@ pub fn main(args: Args) -> CliResult {
             println!("{:>12.6e} {:>14.6e} {:>12}", p.h, p.error, p.evaluations);
         }
         println!("measured order {:.3} (nominal {})", report.measured_order, report.nominal_order);
+        if report.at_round_off {
+            println!(
+                "note: every error is at round-off: {} moves too simply in {} s (free fall, no deformation) \
+                 for the slope to mean anything; give it a deforming start or a longer --duration",
+                report.scene, report.duration
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
