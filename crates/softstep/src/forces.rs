@@ -149,23 +149,14 @@ pub fn accelerations_with<const MEASURE: bool>(
     totals
 }
 
-/// Springs evaluated side by side: their square roots and divisions share vector instructions.
-const LANES: usize = 8;
-
-/// Adds every spring's force to `f`. The hot loop of the engine (natively; wasm uses
-/// [`spring_forces_scalar`], the same arithmetic in the same order).
-///
-/// Two things make it fast, neither changes a bit of the result:
-/// - the square root and division of each spring (the divider's throughput bounds a scalar loop)
-///   go through vector instructions for [`LANES`] springs at a time ([`lengths`]); IEEE 754
-///   rounds both exactly, so vector and scalar give the same bits, natively and in wasm;
-/// - springs that share their first particle usually come in runs (every preset, and the
-///   benchmark lattice, emits a particle's springs together): the force on that particle is
-///   summed in a register over the run and stored once ([`Scatter`]), which breaks the
-///   store-to-load chain through memory a naive `f[a] -= F` puts on every spring.
+/// [`spring_forces`] one spring at a time, for wasm and CPUs without AVX: the same operations in
+/// the same order (scalar and vector square roots and divisions round alike; the same [`Scatter`]
+/// run sums), so the same bits. In wasm lane buffers and software pipelining cost more than they save:
+/// jello-10 under RK4 at 10 steps a frame took 5.0–5.2 ms a frame with them in headless
+/// Chromium and 4.1–4.3 ms without (native 3.2 ms), measured by scripts/bench-web.sh's loop.
 #[inline(always)]
-#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
-fn spring_forces<const MEASURE: bool>(
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
+fn spring_forces_scalar<const MEASURE: bool>(
     springs: &[Spring],
     first_index: usize,
     x: &[DVec3],
@@ -175,37 +166,155 @@ fn spring_forces<const MEASURE: bool>(
 ) {
     let Some(first) = springs.first() else { return };
     let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
-    let mut measured = Measured::default();
-    // Software pipelining: group g + 1's gathers, square roots and divisions are issued before
-    // group g's forces are scattered, so their latency overlaps useful work.
-    let mut groups = springs.chunks(LANES).enumerate();
-    let (_, first_group) = groups.next().expect("at least one spring");
-    let mut pending = (0, first_group, Lanes::gather(first_group, x, v));
-    for (g, group) in groups {
-        let next = Lanes::gather(group, x, v);
-        pending.2.finish::<MEASURE>(pending.1, first_index + pending.0 * LANES, &mut scatter, &mut measured);
-        pending = (g, group, next);
+    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
+    for (s, sp) in springs.iter().enumerate() {
+        let (a, b) = (sp.a as usize, sp.b as usize);
+        debug_assert!(a < x.len() && b < x.len() && a != b);
+        // SAFETY: as in `spring_forces`.
+        let (d, dv) =
+            unsafe { (*x.get_unchecked(a) - *x.get_unchecked(b), *v.get_unchecked(a) - *v.get_unchecked(b)) };
+        let len2 = d.length_squared();
+        let len = len2.sqrt();
+        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
+        let stretch = len - sp.rest_length;
+        let rate = dv.dot(d) * inv_len; // d|d|/dt
+        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
+                                                                                  // SAFETY: as in `spring_forces`.
+        unsafe { scatter.add(sp, force) };
+        if MEASURE {
+            energy += 0.5 * sp.stiffness * stretch * stretch;
+            damping_power += sp.damping * rate * rate;
+            if sp.rest_length > 0.0 && len > max_stretch * sp.rest_length {
+                max_stretch = len / sp.rest_length;
+                max_spring = (first_index + s) as u32;
+            }
+        }
     }
-    pending.2.finish::<MEASURE>(pending.1, first_index + pending.0 * LANES, &mut scatter, &mut measured);
     scatter.flush();
     if MEASURE {
-        totals.spring_energy += measured.energy.iter().sum::<f64>();
-        totals.damping_power += measured.damping_power.iter().sum::<f64>();
-        if measured.max_stretch > totals.max_stretch {
-            totals.max_stretch = measured.max_stretch;
-            totals.max_stretch_spring = measured.max_stretch_spring;
+        totals.spring_energy += energy;
+        totals.damping_power += damping_power;
+        if max_stretch > totals.max_stretch {
+            totals.max_stretch = max_stretch;
+            totals.max_stretch_spring = max_spring;
         }
     }
 }
 
-/// The measuring kernel's running sums, one per lane so consecutive springs do not wait on each
-/// other's additions.
-#[derive(Default)]
-struct Measured {
-    energy: [f64; LANES],
-    damping_power: [f64; LANES],
-    max_stretch: f64,
-    max_stretch_spring: u32,
+/// Adds every spring's force to `f`. The hot loop of the engine (with AVX; elsewhere
+/// [`spring_forces_scalar`], the same arithmetic in the same order).
+///
+/// Two things make it fast, neither changes a bit of the result:
+/// - springs go four at a time: their separations stay in registers and their four square roots
+///   and four divisions are one AVX instruction each (the divider's throughput bounds a scalar
+///   loop); IEEE 754 rounds both exactly, so vector and scalar give the same bits, natively and
+///   in wasm;
+/// - springs that share their first particle usually come in runs (every preset, and the
+///   benchmark lattice, emits a particle's springs together): the force on that particle is
+///   summed in a register over the run and stored once ([`Scatter`]), which breaks the
+///   store-to-load chain through memory a naive `f[a] -= F` puts on every spring.
+///
+/// Measured on jello-20 (`make bench`), against the C reference: scalar with a naive scatter
+/// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, these register quads 0.93×.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[inline(always)]
+fn spring_forces<const MEASURE: bool>(
+    springs: &[Spring],
+    first_index: usize,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    use std::arch::x86_64::*;
+    let Some(first) = springs.first() else { return };
+    let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
+    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
+    let mut one =
+        |s: usize, sp: &Spring, d: DVec3, dv: DVec3, len: f64, inv_len: f64, scatter: &mut Scatter| {
+            let stretch = len - sp.rest_length;
+            let rate = dv.dot(d) * inv_len; // d|d|/dt
+            let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
+                                                                                      // SAFETY: as in `spring_forces`.
+            unsafe { scatter.add(sp, force) };
+            if MEASURE {
+                energy += 0.5 * sp.stiffness * stretch * stretch;
+                damping_power += sp.damping * rate * rate;
+                if sp.rest_length > 0.0 && len > max_stretch * sp.rest_length {
+                    max_stretch = len / sp.rest_length;
+                    max_spring = (first_index + s) as u32;
+                }
+            }
+        };
+    let mut pairs = springs.chunks_exact(4);
+    for (p, q) in pairs.by_ref().enumerate() {
+        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`,
+        // `v`, `f` all have `n = model.len()` entries (asserted by `accelerations`).
+        let g = |sp: &Spring| unsafe {
+            (
+                *x.get_unchecked(sp.a as usize) - *x.get_unchecked(sp.b as usize),
+                *v.get_unchecked(sp.a as usize) - *v.get_unchecked(sp.b as usize),
+            )
+        };
+        let (d0, dv0) = g(&q[0]);
+        let (d1, dv1) = g(&q[1]);
+        let (d2, dv2) = g(&q[2]);
+        let (d3, dv3) = g(&q[3]);
+        let l = [d0.length_squared(), d1.length_squared(), d2.length_squared(), d3.length_squared()];
+        // SAFETY: AVX is enabled at compile time (this function's cfg).
+        let (len, inv) = unsafe {
+            let r = _mm256_sqrt_pd(_mm256_set_pd(l[3], l[2], l[1], l[0]));
+            let i = _mm256_div_pd(_mm256_set1_pd(1.0), r);
+            let mut len = [0.0; 4];
+            let mut inv = [0.0; 4];
+            _mm256_storeu_pd(len.as_mut_ptr(), r);
+            _mm256_storeu_pd(inv.as_mut_ptr(), i);
+            (len, inv)
+        };
+        let iv = |k: usize| if l[k] > 0.0 { inv[k] } else { 0.0 };
+        one(4 * p, &q[0], d0, dv0, len[0], iv(0), &mut scatter);
+        one(4 * p + 1, &q[1], d1, dv1, len[1], iv(1), &mut scatter);
+        one(4 * p + 2, &q[2], d2, dv2, len[2], iv(2), &mut scatter);
+        one(4 * p + 3, &q[3], d3, dv3, len[3], iv(3), &mut scatter);
+    }
+    let base = springs.len() - pairs.remainder().len();
+    for (r, sp) in pairs.remainder().iter().enumerate() {
+        // SAFETY: as in `spring_forces`.
+        let (d, dv) = unsafe {
+            (
+                *x.get_unchecked(sp.a as usize) - *x.get_unchecked(sp.b as usize),
+                *v.get_unchecked(sp.a as usize) - *v.get_unchecked(sp.b as usize),
+            )
+        };
+        let len2 = d.length_squared();
+        let len = len2.sqrt();
+        one(base + r, sp, d, dv, len, if len2 > 0.0 { 1.0 / len } else { 0.0 }, &mut scatter);
+    }
+    scatter.flush();
+    if MEASURE {
+        totals.spring_energy += energy;
+        totals.damping_power += damping_power;
+        if max_stretch > totals.max_stretch {
+            totals.max_stretch = max_stretch;
+            totals.max_stretch_spring = max_spring;
+        }
+    }
+}
+
+/// The spring pass on the calling thread: four at a time with AVX, one at a time elsewhere.
+#[inline(always)]
+fn serial_spring_forces<const MEASURE: bool>(
+    springs: &[Spring],
+    first_index: usize,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    spring_forces_scalar::<MEASURE>(springs, first_index, x, v, f, totals);
 }
 
 /// The spring pass split over a thread pool: the springs are cut into one contiguous range per
@@ -314,182 +423,6 @@ impl ParallelForces {
             }
         }
     }
-}
-
-/// One group of springs ready for their forces: separations, relative velocities, lengths and
-/// inverse lengths.
-struct Lanes {
-    d: [DVec3; LANES],
-    dv: [DVec3; LANES],
-    len: [f64; LANES],
-    inv_len: [f64; LANES],
-}
-
-impl Lanes {
-    #[inline(always)]
-    fn gather(group: &[Spring], x: &[DVec3], v: &[DVec3]) -> Lanes {
-        let mut d = [DVec3::ZERO; LANES];
-        let mut dv = [DVec3::ZERO; LANES];
-        let mut len2 = [1.0; LANES]; // a short last group's unused lanes stay finite
-        for (l, sp) in group.iter().enumerate() {
-            let (a, b) = (sp.a as usize, sp.b as usize);
-            debug_assert!(a < x.len() && b < x.len() && a != b);
-            // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and
-            // `x`, `v`, `f` all have `n = model.len()` entries (asserted by `accelerations`).
-            unsafe {
-                d[l] = *x.get_unchecked(a) - *x.get_unchecked(b);
-                dv[l] = *v.get_unchecked(a) - *v.get_unchecked(b);
-            }
-            len2[l] = d[l].length_squared();
-        }
-        let (len, inv_len) = lengths(len2);
-        Lanes { d, dv, len, inv_len }
-    }
-
-    /// The forces of `group` (whose first spring has index `first`), scattered; with `MEASURE`,
-    /// its energy, damping power and worst stretch added to `m`.
-    #[inline(always)]
-    fn finish<const MEASURE: bool>(
-        &self,
-        group: &[Spring],
-        first: usize,
-        scatter: &mut Scatter,
-        m: &mut Measured,
-    ) {
-        for (l, sp) in group.iter().enumerate() {
-            let stretch = self.len[l] - sp.rest_length;
-            let rate = self.dv[l].dot(self.d[l]) * self.inv_len[l]; // d|d|/dt
-            let force = self.d[l] * ((sp.stiffness * stretch + sp.damping * rate) * self.inv_len[l]); // on b
-                                                                                                      // SAFETY: as in `Lanes::gather`.
-            unsafe { scatter.add(sp, force) };
-            if MEASURE {
-                m.energy[l] += 0.5 * sp.stiffness * stretch * stretch;
-                m.damping_power[l] += sp.damping * rate * rate;
-                // Compare by multiplication; divide only for a new maximum.
-                if sp.rest_length > 0.0 && self.len[l] > m.max_stretch * sp.rest_length {
-                    m.max_stretch = self.len[l] / sp.rest_length;
-                    m.max_stretch_spring = (first + l) as u32;
-                }
-            }
-        }
-    }
-}
-
-/// `(√len2, 1/√len2)` lane by lane, with 1/√0 taken as 0 (coincident ends: the direction is
-/// undefined and the spring exerts nothing).
-#[inline(always)]
-fn lengths(len2: [f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
-    let mut len = [0.0; LANES];
-    let mut inv = [0.0; LANES];
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    // SAFETY: AVX is enabled at compile time; loads and stores are unaligned-safe.
-    unsafe {
-        use std::arch::x86_64::*;
-        for h in (0..LANES).step_by(4) {
-            let r = _mm256_sqrt_pd(_mm256_loadu_pd(len2.as_ptr().add(h)));
-            _mm256_storeu_pd(len.as_mut_ptr().add(h), r);
-            _mm256_storeu_pd(inv.as_mut_ptr().add(h), _mm256_div_pd(_mm256_set1_pd(1.0), r));
-        }
-    }
-    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx")))]
-    // SAFETY: SSE2 is part of x86_64; loads and stores are unaligned-safe.
-    unsafe {
-        use std::arch::x86_64::*;
-        for h in (0..LANES).step_by(2) {
-            let r = _mm_sqrt_pd(_mm_loadu_pd(len2.as_ptr().add(h)));
-            _mm_storeu_pd(len.as_mut_ptr().add(h), r);
-            _mm_storeu_pd(inv.as_mut_ptr().add(h), _mm_div_pd(_mm_set1_pd(1.0), r));
-        }
-    }
-    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-    // SAFETY: simd128 is enabled at compile time; loads and stores are unaligned-safe.
-    unsafe {
-        use core::arch::wasm32::*;
-        for h in (0..LANES).step_by(2) {
-            let r = f64x2_sqrt(v128_load(len2.as_ptr().add(h) as *const v128));
-            v128_store(len.as_mut_ptr().add(h) as *mut v128, r);
-            v128_store(inv.as_mut_ptr().add(h) as *mut v128, f64x2_div(f64x2_splat(1.0), r));
-        }
-    }
-    #[cfg(not(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128"))))]
-    for l in 0..LANES {
-        len[l] = len2[l].sqrt();
-        inv[l] = 1.0 / len[l];
-    }
-    for l in 0..LANES {
-        if len2[l] == 0.0 {
-            inv[l] = 0.0;
-        }
-    }
-    (len, inv)
-}
-
-/// [`spring_forces`] one spring at a time, for wasm: the same operations in the same order
-/// (scalar and vector square roots and divisions round alike; the same [`Scatter`] run sums), so
-/// the same bits. In wasm the lane buffers and software pipelining cost more than they save:
-/// jello-10 under RK4 at 10 steps a frame took 5.0–5.2 ms a frame with them in headless
-/// Chromium and 4.1–4.3 ms without (native 3.2 ms), measured by scripts/bench-web.sh's loop.
-#[inline(always)]
-#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
-fn spring_forces_scalar<const MEASURE: bool>(
-    springs: &[Spring],
-    first_index: usize,
-    x: &[DVec3],
-    v: &[DVec3],
-    f: &mut [DVec3],
-    totals: &mut ForceTotals,
-) {
-    let Some(first) = springs.first() else { return };
-    let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
-    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
-    for (s, sp) in springs.iter().enumerate() {
-        let (a, b) = (sp.a as usize, sp.b as usize);
-        debug_assert!(a < x.len() && b < x.len() && a != b);
-        // SAFETY: as in `Lanes::gather`.
-        let (d, dv) =
-            unsafe { (*x.get_unchecked(a) - *x.get_unchecked(b), *v.get_unchecked(a) - *v.get_unchecked(b)) };
-        let len2 = d.length_squared();
-        let len = len2.sqrt();
-        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
-        let stretch = len - sp.rest_length;
-        let rate = dv.dot(d) * inv_len; // d|d|/dt
-        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
-                                                                                  // SAFETY: as in `Lanes::gather`.
-        unsafe { scatter.add(sp, force) };
-        if MEASURE {
-            energy += 0.5 * sp.stiffness * stretch * stretch;
-            damping_power += sp.damping * rate * rate;
-            if sp.rest_length > 0.0 && len > max_stretch * sp.rest_length {
-                max_stretch = len / sp.rest_length;
-                max_spring = (first_index + s) as u32;
-            }
-        }
-    }
-    scatter.flush();
-    if MEASURE {
-        totals.spring_energy += energy;
-        totals.damping_power += damping_power;
-        if max_stretch > totals.max_stretch {
-            totals.max_stretch = max_stretch;
-            totals.max_stretch_spring = max_spring;
-        }
-    }
-}
-
-/// The spring pass on the calling thread: the lane kernel natively, the scalar one in wasm.
-#[inline(always)]
-fn serial_spring_forces<const MEASURE: bool>(
-    springs: &[Spring],
-    first_index: usize,
-    x: &[DVec3],
-    v: &[DVec3],
-    f: &mut [DVec3],
-    totals: &mut ForceTotals,
-) {
-    #[cfg(not(target_arch = "wasm32"))]
-    spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
-    #[cfg(target_arch = "wasm32")]
-    spring_forces_scalar::<MEASURE>(springs, first_index, x, v, f, totals);
 }
 
 /// Adds spring forces into `f`, keeping the running sum for the current first particle.
