@@ -215,7 +215,7 @@ fn spring_forces_scalar<const MEASURE: bool>(
 ///   store-to-load chain through memory a naive `f[a] -= F` puts on every spring.
 ///
 /// Measured on jello-20 (`make bench`), against the C reference: scalar with a naive scatter
-/// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, these register quads 0.93×.
+/// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, these register quads 0.95×.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
 #[inline(always)]
 fn spring_forces<const MEASURE: bool>(
