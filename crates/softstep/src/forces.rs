@@ -164,41 +164,16 @@ fn spring_forces_scalar<const MEASURE: bool>(
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    let Some(first) = springs.first() else { return };
-    let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
-    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
+    let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
     for (s, sp) in springs.iter().enumerate() {
-        let (a, b) = (sp.a as usize, sp.b as usize);
-        debug_assert!(a < x.len() && b < x.len() && a != b);
-        // SAFETY: as in `spring_forces`.
-        let (d, dv) =
-            unsafe { (*x.get_unchecked(a) - *x.get_unchecked(b), *v.get_unchecked(a) - *v.get_unchecked(b)) };
+        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`
+        // and `v` have `model.len()` entries (asserted by `accelerations`).
+        let (d, dv) = unsafe { separation(sp, x, v) };
         let len2 = d.length_squared();
         let len = len2.sqrt();
-        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
-        let stretch = len - sp.rest_length;
-        let rate = dv.dot(d) * inv_len; // d|d|/dt
-        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
-                                                                                  // SAFETY: as in `spring_forces`.
-        unsafe { scatter.add(sp, force) };
-        if MEASURE {
-            energy += 0.5 * sp.stiffness * stretch * stretch;
-            damping_power += sp.damping * rate * rate;
-            if sp.rest_length > 0.0 && len > max_stretch * sp.rest_length {
-                max_stretch = len / sp.rest_length;
-                max_spring = (first_index + s) as u32;
-            }
-        }
+        pass.add(s, sp, d, dv, len, if len2 == 0.0 { 0.0 } else { 1.0 / len });
     }
-    scatter.flush();
-    if MEASURE {
-        totals.spring_energy += energy;
-        totals.damping_power += damping_power;
-        if max_stretch > totals.max_stretch {
-            totals.max_stretch = max_stretch;
-            totals.max_stretch_spring = max_spring;
-        }
-    }
+    pass.finish(totals);
 }
 
 /// Adds every spring's force to `f`. The hot loop of the engine (with AVX; elsewhere
@@ -227,39 +202,19 @@ fn spring_forces<const MEASURE: bool>(
     totals: &mut ForceTotals,
 ) {
     use std::arch::x86_64::*;
-    let Some(first) = springs.first() else { return };
-    let mut scatter = Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO };
-    let (mut energy, mut damping_power, mut max_stretch, mut max_spring) = (0.0, 0.0, 0.0, 0u32);
-    let mut one =
-        |s: usize, sp: &Spring, d: DVec3, dv: DVec3, len: f64, inv_len: f64, scatter: &mut Scatter| {
-            let stretch = len - sp.rest_length;
-            let rate = dv.dot(d) * inv_len; // d|d|/dt
-            let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
-                                                                                      // SAFETY: as in `spring_forces`.
-            unsafe { scatter.add(sp, force) };
-            if MEASURE {
-                energy += 0.5 * sp.stiffness * stretch * stretch;
-                damping_power += sp.damping * rate * rate;
-                if sp.rest_length > 0.0 && len > max_stretch * sp.rest_length {
-                    max_stretch = len / sp.rest_length;
-                    max_spring = (first_index + s) as u32;
-                }
-            }
+    let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
+    let mut quads = springs.chunks_exact(4);
+    for (p, q) in quads.by_ref().enumerate() {
+        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`
+        // and `v` have `model.len()` entries (asserted by `accelerations`).
+        let [(d0, dv0), (d1, dv1), (d2, dv2), (d3, dv3)] = unsafe {
+            [
+                separation(&q[0], x, v),
+                separation(&q[1], x, v),
+                separation(&q[2], x, v),
+                separation(&q[3], x, v),
+            ]
         };
-    let mut pairs = springs.chunks_exact(4);
-    for (p, q) in pairs.by_ref().enumerate() {
-        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`,
-        // `v`, `f` all have `n = model.len()` entries (asserted by `accelerations`).
-        let g = |sp: &Spring| unsafe {
-            (
-                *x.get_unchecked(sp.a as usize) - *x.get_unchecked(sp.b as usize),
-                *v.get_unchecked(sp.a as usize) - *v.get_unchecked(sp.b as usize),
-            )
-        };
-        let (d0, dv0) = g(&q[0]);
-        let (d1, dv1) = g(&q[1]);
-        let (d2, dv2) = g(&q[2]);
-        let (d3, dv3) = g(&q[3]);
         let l = [d0.length_squared(), d1.length_squared(), d2.length_squared(), d3.length_squared()];
         // SAFETY: AVX is enabled at compile time (this function's cfg).
         let (len, inv) = unsafe {
@@ -272,31 +227,88 @@ fn spring_forces<const MEASURE: bool>(
             (len, inv)
         };
         let iv = |k: usize| if l[k] > 0.0 { inv[k] } else { 0.0 };
-        one(4 * p, &q[0], d0, dv0, len[0], iv(0), &mut scatter);
-        one(4 * p + 1, &q[1], d1, dv1, len[1], iv(1), &mut scatter);
-        one(4 * p + 2, &q[2], d2, dv2, len[2], iv(2), &mut scatter);
-        one(4 * p + 3, &q[3], d3, dv3, len[3], iv(3), &mut scatter);
+        pass.add(4 * p, &q[0], d0, dv0, len[0], iv(0));
+        pass.add(4 * p + 1, &q[1], d1, dv1, len[1], iv(1));
+        pass.add(4 * p + 2, &q[2], d2, dv2, len[2], iv(2));
+        pass.add(4 * p + 3, &q[3], d3, dv3, len[3], iv(3));
     }
-    let base = springs.len() - pairs.remainder().len();
-    for (r, sp) in pairs.remainder().iter().enumerate() {
-        // SAFETY: as in `spring_forces`.
-        let (d, dv) = unsafe {
-            (
-                *x.get_unchecked(sp.a as usize) - *x.get_unchecked(sp.b as usize),
-                *v.get_unchecked(sp.a as usize) - *v.get_unchecked(sp.b as usize),
-            )
-        };
+    let base = springs.len() - quads.remainder().len();
+    for (r, sp) in quads.remainder().iter().enumerate() {
+        // SAFETY: as above.
+        let (d, dv) = unsafe { separation(sp, x, v) };
         let len2 = d.length_squared();
         let len = len2.sqrt();
-        one(base + r, sp, d, dv, len, if len2 > 0.0 { 1.0 / len } else { 0.0 }, &mut scatter);
+        pass.add(base + r, sp, d, dv, len, if len2 > 0.0 { 1.0 / len } else { 0.0 });
     }
-    scatter.flush();
-    if MEASURE {
-        totals.spring_energy += energy;
-        totals.damping_power += damping_power;
-        if max_stretch > totals.max_stretch {
-            totals.max_stretch = max_stretch;
-            totals.max_stretch_spring = max_spring;
+    pass.finish(totals);
+}
+
+/// `(x_a − x_b, v_a − v_b)` of a spring.
+///
+/// # Safety
+/// `sp.a` and `sp.b` must be in range for `x` and `v`.
+#[inline(always)]
+unsafe fn separation(sp: &Spring, x: &[DVec3], v: &[DVec3]) -> (DVec3, DVec3) {
+    let (a, b) = (sp.a as usize, sp.b as usize);
+    debug_assert!(a < x.len() && b < x.len() && a != b);
+    (*x.get_unchecked(a) - *x.get_unchecked(b), *v.get_unchecked(a) - *v.get_unchecked(b))
+}
+
+/// One pass of the spring kernels: the force law, the scatter, and (with `MEASURE`) the energy,
+/// damping power and worst stretch, shared by the vector and the scalar loop so both do the same
+/// operations in the same order.
+struct SpringPass<const MEASURE: bool> {
+    scatter: Scatter,
+    first_index: usize,
+    energy: f64,
+    damping_power: f64,
+    max_stretch: f64,
+    max_spring: u32,
+}
+
+impl<const MEASURE: bool> SpringPass<MEASURE> {
+    fn new(springs: &[Spring], first_index: usize, f: &mut [DVec3]) -> Option<Self> {
+        let first = springs.first()?;
+        Some(SpringPass {
+            scatter: Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO },
+            first_index,
+            energy: 0.0,
+            damping_power: 0.0,
+            max_stretch: 0.0,
+            max_spring: 0,
+        })
+    }
+
+    /// Spring `s` of the pass with separation `d`, relative velocity `dv`, length `len` and
+    /// `inv_len = 1/len` (0 when the ends coincide).
+    #[inline(always)]
+    fn add(&mut self, s: usize, sp: &Spring, d: DVec3, dv: DVec3, len: f64, inv_len: f64) {
+        let stretch = len - sp.rest_length;
+        let rate = dv.dot(d) * inv_len; // d|d|/dt
+        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
+                                                                                  // SAFETY: the spring's ends are in range for `f` (the same invariant as `separation`).
+        unsafe { self.scatter.add(sp, force) };
+        if MEASURE {
+            self.energy += 0.5 * sp.stiffness * stretch * stretch;
+            self.damping_power += sp.damping * rate * rate;
+            // Compare by multiplication; divide only for a new maximum.
+            if sp.rest_length > 0.0 && len > self.max_stretch * sp.rest_length {
+                self.max_stretch = len / sp.rest_length;
+                self.max_spring = (self.first_index + s) as u32;
+            }
+        }
+    }
+
+    /// Stores the last run's force and adds the measurements into `totals`.
+    fn finish(mut self, totals: &mut ForceTotals) {
+        self.scatter.flush();
+        if MEASURE {
+            totals.spring_energy += self.energy;
+            totals.damping_power += self.damping_power;
+            if self.max_stretch > totals.max_stretch {
+                totals.max_stretch = self.max_stretch;
+                totals.max_stretch_spring = self.max_spring;
+            }
         }
     }
 }
