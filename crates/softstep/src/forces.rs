@@ -41,22 +41,6 @@ impl Default for ExternalForces {
     }
 }
 
-impl ExternalForces {
-    /// True when no external force is acting.
-    pub fn is_idle(&self) -> bool {
-        (self.user_force == DVec3::ZERO || self.user_particles.is_empty())
-            && self.mouse.as_ref().is_none_or(|m| m.particles.is_empty() || m.stiffness == 0.0)
-    }
-
-    /// Drops references to particles that do not exist (after the model shrank).
-    pub fn retain_valid(&mut self, n: usize) {
-        self.user_particles.retain(|&i| (i as usize) < n);
-        if let Some(m) = &mut self.mouse {
-            m.particles.retain(|&i| (i as usize) < n);
-        }
-    }
-}
-
 /// What the measuring kernel learns about the state it evaluated.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ForceTotals {

@@ -193,11 +193,6 @@ impl Model {
         }
         Ok(())
     }
-
-    /// Removes spring `s`; the last spring takes its index. (Particles are never removed.)
-    pub fn remove_spring(&mut self, s: usize) {
-        self.springs.swap_remove(s);
-    }
 }
 
 fn check_mass(i: usize, mass: f64) -> Result<(), ModelError> {
