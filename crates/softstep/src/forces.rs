@@ -134,10 +134,11 @@ pub fn accelerations_with<const MEASURE: bool>(
 }
 
 /// [`spring_forces`] one spring at a time, for wasm and CPUs without AVX: the same operations in
-/// the same order (scalar and vector square roots and divisions round alike; the same [`Scatter`]
-/// run sums), so the same bits. In wasm lane buffers and software pipelining cost more than they save:
-/// jello-10 under RK4 at 10 steps a frame took 5.0–5.2 ms a frame with them in headless
-/// Chromium and 4.1–4.3 ms without (native 3.2 ms), measured by scripts/bench-web.sh's loop.
+/// the same order as the vector loop (scalar and vector square roots and divisions round alike; the
+/// same [`Scatter`] run sums; the same four measurement lanes), so the same bits. In wasm lane
+/// buffers and software pipelining cost more than they save: jello-10 under RK4 at 10 steps a frame
+/// took 5.0–5.2 ms a frame with them in headless Chromium and 4.1–4.3 ms without (native 3.2 ms),
+/// measured by scripts/bench-web.sh's loop.
 #[inline(always)]
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
 fn spring_forces_scalar<const MEASURE: bool>(
@@ -152,29 +153,33 @@ fn spring_forces_scalar<const MEASURE: bool>(
     for (s, sp) in springs.iter().enumerate() {
         // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`
         // and `v` have `model.len()` entries (asserted by `accelerations`).
-        let (d, dv) = unsafe { separation(sp, x, v) };
-        let len2 = d.length_squared();
-        let len = len2.sqrt();
-        pass.add(s, sp, d, dv, len, if len2 == 0.0 { 0.0 } else { 1.0 / len });
+        unsafe { pass.add(s, sp, x, v) };
     }
     pass.finish(totals);
 }
 
 /// Adds every spring's force to `f`. The hot loop of the engine (with AVX; elsewhere
-/// [`spring_forces_scalar`], the same arithmetic in the same order).
+/// [`spring_forces_scalar`], the same arithmetic in the same order, so the same bits).
 ///
-/// Two things make it fast, neither changes a bit of the result:
-/// - springs go four at a time: their separations stay in registers and their four square roots
-///   and four divisions are one AVX instruction each (the divider's throughput bounds a scalar
-///   loop); IEEE 754 rounds both exactly, so vector and scalar give the same bits, natively and
-///   in wasm;
-/// - springs that share their first particle usually come in runs (every preset, and the
-///   benchmark lattice, emits a particle's springs together): the force on that particle is
-///   summed in a register over the run and stored once ([`Scatter`]), which breaks the
-///   store-to-load chain through memory a naive `f[a] -= F` puts on every spring.
+/// Springs go four at a time, all their arithmetic in AVX registers:
+/// - each spring's separation `d = x_a − x_b` and `dv = v_a − v_b` is taken as an (x, y) pair and
+///   a z, and the four pairs are transposed into lanes `dx, dy, dz` (six shuffles per quad); the
+///   spring constants come from one 4×4 transpose of the four 32-byte `Spring`s;
+/// - the force law runs once for four springs: one `sqrt`, one division (the divider's throughput
+///   bounds a scalar loop; IEEE 754 rounds both exactly, so lanes give the scalar bits), and no
+///   fused multiply–adds (they would round differently from wasm);
+/// - the forces are transposed back and scattered in spring order: `f_b` as an (x, y) pair and a
+///   z, and the force on `a` summed in registers over the run of springs that share their first
+///   particle (every preset, and the benchmark lattice, emits a particle's springs together) and
+///   stored once, which breaks the store-to-load chain through memory a naive `f[a] -= F` puts
+///   on every spring.
+///
+/// With `MEASURE` the energy, damping power and worst stretch are kept in four lanes (spring `s`
+/// of the pass in lane `s mod 4`), which the scalar loop reproduces.
 ///
 /// Measured on jello-20 (`make bench`), against the C reference: scalar with a naive scatter
-/// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, these register quads 0.95×.
+/// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, quads with only the square
+/// roots and divisions in vectors 0.95–0.97×, this loop: see `make bench` and docs/integrators.md.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
 #[inline(always)]
 fn spring_forces<const MEASURE: bool>(
@@ -187,67 +192,159 @@ fn spring_forces<const MEASURE: bool>(
 ) {
     use std::arch::x86_64::*;
     let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
+    let xp = x.as_ptr() as *const f64;
+    let vp = v.as_ptr() as *const f64;
+    let fp = pass.scatter.f as *mut f64;
     let mut quads = springs.chunks_exact(4);
-    for (p, q) in quads.by_ref().enumerate() {
-        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`
-        // and `v` have `model.len()` entries (asserted by `accelerations`).
-        let [(d0, dv0), (d1, dv1), (d2, dv2), (d3, dv3)] = unsafe {
-            [
-                separation(&q[0], x, v),
-                separation(&q[1], x, v),
-                separation(&q[2], x, v),
-                separation(&q[3], x, v),
-            ]
-        };
-        let l = [d0.length_squared(), d1.length_squared(), d2.length_squared(), d3.length_squared()];
-        // SAFETY: AVX is enabled at compile time (this function's cfg).
-        let (len, inv) = unsafe {
-            let r = _mm256_sqrt_pd(_mm256_set_pd(l[3], l[2], l[1], l[0]));
-            let i = _mm256_div_pd(_mm256_set1_pd(1.0), r);
-            let mut len = [0.0; 4];
-            let mut inv = [0.0; 4];
-            _mm256_storeu_pd(len.as_mut_ptr(), r);
-            _mm256_storeu_pd(inv.as_mut_ptr(), i);
-            (len, inv)
-        };
-        let iv = |k: usize| if l[k] > 0.0 { inv[k] } else { 0.0 };
-        pass.add(4 * p, &q[0], d0, dv0, len[0], iv(0));
-        pass.add(4 * p + 1, &q[1], d1, dv1, len[1], iv(1));
-        pass.add(4 * p + 2, &q[2], d2, dv2, len[2], iv(2));
-        pass.add(4 * p + 3, &q[3], d3, dv3, len[3], iv(3));
+    // SAFETY (whole block): AVX is enabled at compile time (this function's cfg). `Model`
+    // guarantees every spring's ends are in range (`check_spring`), `x`, `v` and `f` have
+    // `model.len()` entries (asserted by `accelerations`), and `DVec3` is three packed f64, so
+    // particle `i`'s coordinates are `p[3i..3i + 3]`; a `Spring` is 32 bytes (`repr(C)`: the
+    // indices, then L, ks, kd), read here as four f64 of which the first is not used as a number.
+    unsafe {
+        let zero = _mm256_setzero_pd();
+        let one = _mm256_set1_pd(1.0);
+        let half = _mm256_set1_pd(0.5);
+        let mut run_a = pass.scatter.run_a;
+        let mut run_xy = _mm_setzero_pd();
+        let mut run_z = 0.0f64;
+        let mut energy = zero;
+        let mut damping = zero;
+        let mut max_stretch = zero;
+        let mut max_spring = zero;
+        let mut index = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+        let four = _mm256_set1_pd(4.0);
+        for q in quads.by_ref() {
+            let ends = [(q[0].a, q[0].b), (q[1].a, q[1].b), (q[2].a, q[2].b), (q[3].a, q[3].b)];
+            // Separations, spring by spring: an (x, y) pair and a z.
+            let mut dxy = [_mm_setzero_pd(); 4];
+            let mut dvxy = [_mm_setzero_pd(); 4];
+            let mut dz = [0.0; 4];
+            let mut dvz = [0.0; 4];
+            for k in 0..4 {
+                let (a, b) = (3 * ends[k].0 as usize, 3 * ends[k].1 as usize);
+                dxy[k] = _mm_sub_pd(_mm_loadu_pd(xp.add(a)), _mm_loadu_pd(xp.add(b)));
+                dvxy[k] = _mm_sub_pd(_mm_loadu_pd(vp.add(a)), _mm_loadu_pd(vp.add(b)));
+                dz[k] = *xp.add(a + 2) - *xp.add(b + 2);
+                dvz[k] = *vp.add(a + 2) - *vp.add(b + 2);
+            }
+            // Into lanes: [x0 y0 | x2 y2] and [x1 y1 | x3 y3] unpack to [x0 x1 | x2 x3], [y0 y1 | y2 y3].
+            let lo = _mm256_set_m128d(dxy[2], dxy[0]);
+            let hi = _mm256_set_m128d(dxy[3], dxy[1]);
+            let (dx, dy) = (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi));
+            let dz = _mm256_set_pd(dz[3], dz[2], dz[1], dz[0]);
+            let lo = _mm256_set_m128d(dvxy[2], dvxy[0]);
+            let hi = _mm256_set_m128d(dvxy[3], dvxy[1]);
+            let (dvx, dvy) = (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi));
+            let dvz = _mm256_set_pd(dvz[3], dvz[2], dvz[1], dvz[0]);
+            // The constants: rows [ends, L, ks, kd] of the four springs, transposed.
+            let base = q.as_ptr() as *const f64;
+            let (s0, s1) = (_mm256_loadu_pd(base), _mm256_loadu_pd(base.add(4)));
+            let (s2, s3) = (_mm256_loadu_pd(base.add(8)), _mm256_loadu_pd(base.add(12)));
+            let (t0, t1) = (_mm256_unpacklo_pd(s0, s1), _mm256_unpackhi_pd(s0, s1)); // [e e|ks ks], [L L|kd kd]
+            let (t2, t3) = (_mm256_unpacklo_pd(s2, s3), _mm256_unpackhi_pd(s2, s3));
+            let rest = _mm256_permute2f128_pd(t1, t3, 0x20);
+            let kd = _mm256_permute2f128_pd(t1, t3, 0x31);
+            let ks = _mm256_permute2f128_pd(t0, t2, 0x31);
+            // The force law (the scalar loop's `SpringPass::add`, lane by lane).
+            let len2 = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                _mm256_mul_pd(dz, dz),
+            );
+            let len = _mm256_sqrt_pd(len2);
+            let inv = _mm256_andnot_pd(_mm256_cmp_pd(len2, zero, _CMP_EQ_OQ), _mm256_div_pd(one, len));
+            let stretch = _mm256_sub_pd(len, rest);
+            let dot = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dvx, dx), _mm256_mul_pd(dvy, dy)),
+                _mm256_mul_pd(dvz, dz),
+            );
+            let rate = _mm256_mul_pd(dot, inv);
+            let m = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(ks, stretch), _mm256_mul_pd(kd, rate)), inv);
+            let (fx, fy, fz) = (_mm256_mul_pd(dx, m), _mm256_mul_pd(dy, m), _mm256_mul_pd(dz, m));
+            if MEASURE {
+                let e = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(half, ks), stretch), stretch);
+                energy = _mm256_add_pd(energy, e);
+                damping = _mm256_add_pd(damping, _mm256_mul_pd(_mm256_mul_pd(kd, rate), rate));
+                let longer = _mm256_and_pd(
+                    _mm256_cmp_pd(rest, zero, _CMP_GT_OQ),
+                    _mm256_cmp_pd(len, _mm256_mul_pd(max_stretch, rest), _CMP_GT_OQ),
+                );
+                max_stretch = _mm256_blendv_pd(max_stretch, _mm256_div_pd(len, rest), longer);
+                max_spring = _mm256_blendv_pd(max_spring, index, longer);
+                index = _mm256_add_pd(index, four);
+            }
+            // Back to springs: (x, y) pairs and z's, scattered in spring order.
+            let lo = _mm256_unpacklo_pd(fx, fy); // [x0 y0 | x2 y2]
+            let hi = _mm256_unpackhi_pd(fx, fy); // [x1 y1 | x3 y3]
+            let fxy = [
+                _mm256_castpd256_pd128(lo),
+                _mm256_castpd256_pd128(hi),
+                _mm256_extractf128_pd(lo, 1),
+                _mm256_extractf128_pd(hi, 1),
+            ];
+            let mut fzs = [0.0; 4];
+            _mm256_storeu_pd(fzs.as_mut_ptr(), fz);
+            for k in 0..4 {
+                let (a, b) = (ends[k].0 as usize, ends[k].1 as usize);
+                if a != run_a {
+                    let p = fp.add(3 * run_a);
+                    _mm_storeu_pd(p, _mm_add_pd(_mm_loadu_pd(p), run_xy));
+                    *p.add(2) += run_z;
+                    run_xy = _mm_setzero_pd();
+                    run_z = 0.0;
+                    run_a = a;
+                }
+                run_xy = _mm_sub_pd(run_xy, fxy[k]);
+                run_z -= fzs[k];
+                // `b != a`, so this store never aliases the pending run sum.
+                let p = fp.add(3 * b);
+                _mm_storeu_pd(p, _mm_add_pd(_mm_loadu_pd(p), fxy[k]));
+                *p.add(2) += fzs[k];
+            }
+        }
+        // Hand the registers back to the scalar pass for the last springs.
+        let mut xy = [0.0; 2];
+        _mm_storeu_pd(xy.as_mut_ptr(), run_xy);
+        pass.scatter.run_a = run_a;
+        pass.scatter.run_force = DVec3::new(xy[0], xy[1], run_z);
+        if MEASURE {
+            let m = &mut pass.measure;
+            _mm256_storeu_pd(m.energy.as_mut_ptr(), energy);
+            _mm256_storeu_pd(m.damping_power.as_mut_ptr(), damping);
+            _mm256_storeu_pd(m.max_stretch.as_mut_ptr(), max_stretch);
+            let mut spring = [0.0; 4];
+            _mm256_storeu_pd(spring.as_mut_ptr(), max_spring);
+            m.max_spring = spring.map(|s| s as usize);
+        }
     }
     let base = springs.len() - quads.remainder().len();
     for (r, sp) in quads.remainder().iter().enumerate() {
         // SAFETY: as above.
-        let (d, dv) = unsafe { separation(sp, x, v) };
-        let len2 = d.length_squared();
-        let len = len2.sqrt();
-        pass.add(base + r, sp, d, dv, len, if len2 > 0.0 { 1.0 / len } else { 0.0 });
+        unsafe { pass.add(base + r, sp, x, v) };
     }
     pass.finish(totals);
 }
 
-/// `(x_a − x_b, v_a − v_b)` of a spring.
-///
-/// # Safety
-/// `sp.a` and `sp.b` must be in range for `x` and `v`.
-#[inline(always)]
-unsafe fn separation(sp: &Spring, x: &[DVec3], v: &[DVec3]) -> (DVec3, DVec3) {
-    let (a, b) = (sp.a as usize, sp.b as usize);
-    debug_assert!(a < x.len() && b < x.len() && a != b);
-    (*x.get_unchecked(a) - *x.get_unchecked(b), *v.get_unchecked(a) - *v.get_unchecked(b))
-}
-
-/// One pass of the spring kernels: the force law, the scatter, and (with `MEASURE`) the energy,
-/// damping power and worst stretch, shared by the vector and the scalar loop so both do the same
-/// operations in the same order.
+/// One pass of the spring kernels: the scatter and (with `MEASURE`) the measurement lanes; the
+/// scalar loop also takes its force law from here.
 struct SpringPass<const MEASURE: bool> {
     scatter: Scatter,
     first_index: usize,
-    energy: f64,
-    damping_power: f64,
-    max_stretch: f64,
-    max_spring: u32,
+    measure: Lanes,
+}
+
+/// The measurements of a spring pass in four lanes: spring `s` of the pass goes to lane `s mod 4`,
+/// so the vector loop keeps them in one register each and the scalar loop gives the same bits.
+#[derive(Default)]
+struct Lanes {
+    /// Σ ½ ks (|d| − L)², J.
+    energy: [f64; 4],
+    /// Σ kd ((dv·d)/|d|)², W.
+    damping_power: [f64; 4],
+    /// Largest |d| / L of the lane (a spring replaces the lane's maximum when |d| > max·L).
+    max_stretch: [f64; 4],
+    /// Index in the pass of the spring with that stretch.
+    max_spring: [usize; 4],
 }
 
 impl<const MEASURE: bool> SpringPass<MEASURE> {
@@ -256,29 +353,36 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
         Some(SpringPass {
             scatter: Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO },
             first_index,
-            energy: 0.0,
-            damping_power: 0.0,
-            max_stretch: 0.0,
-            max_spring: 0,
+            measure: Lanes::default(),
         })
     }
 
-    /// Spring `s` of the pass with separation `d`, relative velocity `dv`, length `len` and
-    /// `inv_len = 1/len` (0 when the ends coincide).
+    /// Spring `s` of the pass: its force law, its scatter and its measurement.
+    ///
+    /// # Safety
+    /// The spring's ends must be in range for `x`, `v` and the pass's `f`.
     #[inline(always)]
-    fn add(&mut self, s: usize, sp: &Spring, d: DVec3, dv: DVec3, len: f64, inv_len: f64) {
+    unsafe fn add(&mut self, s: usize, sp: &Spring, x: &[DVec3], v: &[DVec3]) {
+        let (a, b) = (sp.a as usize, sp.b as usize);
+        debug_assert!(a < x.len() && b < x.len() && a != b);
+        let d = *x.get_unchecked(a) - *x.get_unchecked(b);
+        let dv = *v.get_unchecked(a) - *v.get_unchecked(b);
+        let len2 = d.length_squared();
+        let len = len2.sqrt();
+        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
         let stretch = len - sp.rest_length;
         let rate = dv.dot(d) * inv_len; // d|d|/dt
         let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
-                                                                                  // SAFETY: the spring's ends are in range for `f` (the same invariant as `separation`).
-        unsafe { self.scatter.add(sp, force) };
+        self.scatter.add(sp, force);
         if MEASURE {
-            self.energy += 0.5 * sp.stiffness * stretch * stretch;
-            self.damping_power += sp.damping * rate * rate;
+            let m = &mut self.measure;
+            let l = s % 4;
+            m.energy[l] += 0.5 * sp.stiffness * stretch * stretch;
+            m.damping_power[l] += sp.damping * rate * rate;
             // Compare by multiplication; divide only for a new maximum.
-            if sp.rest_length > 0.0 && len > self.max_stretch * sp.rest_length {
-                self.max_stretch = len / sp.rest_length;
-                self.max_spring = (self.first_index + s) as u32;
+            if sp.rest_length > 0.0 && len > m.max_stretch[l] * sp.rest_length {
+                m.max_stretch[l] = len / sp.rest_length;
+                m.max_spring[l] = s;
             }
         }
     }
@@ -287,11 +391,19 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
     fn finish(mut self, totals: &mut ForceTotals) {
         self.scatter.flush();
         if MEASURE {
-            totals.spring_energy += self.energy;
-            totals.damping_power += self.damping_power;
-            if self.max_stretch > totals.max_stretch {
-                totals.max_stretch = self.max_stretch;
-                totals.max_stretch_spring = self.max_spring;
+            let m = &self.measure;
+            totals.spring_energy += (m.energy[0] + m.energy[1]) + (m.energy[2] + m.energy[3]);
+            totals.damping_power +=
+                (m.damping_power[0] + m.damping_power[1]) + (m.damping_power[2] + m.damping_power[3]);
+            // The largest lane; on a tie the first spring.
+            let best = (0..4).filter(|&l| m.max_stretch[l] > 0.0).max_by(|&i, &j| {
+                m.max_stretch[i].total_cmp(&m.max_stretch[j]).then(m.max_spring[j].cmp(&m.max_spring[i]))
+            });
+            if let Some(l) = best {
+                if m.max_stretch[l] > totals.max_stretch {
+                    totals.max_stretch = m.max_stretch[l];
+                    totals.max_stretch_spring = (self.first_index + m.max_spring[l]) as u32;
+                }
             }
         }
     }
@@ -589,5 +701,69 @@ impl Ode for ParticleSystem<'_> {
 
     fn second_order(&mut self) -> Option<&mut dyn SecondOrder> {
         Some(self)
+    }
+}
+
+/// The AVX kernel and the scalar one (wasm's) give the same bits: forces and measurements.
+#[cfg(all(test, target_arch = "x86_64", target_feature = "avx"))]
+mod kernel_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn run<const MEASURE: bool>(
+        springs: &[Spring],
+        x: &[DVec3],
+        v: &[DVec3],
+        vector: bool,
+    ) -> (Vec<u64>, ForceTotals) {
+        let mut f = vec![DVec3::ZERO; x.len()];
+        let mut totals = ForceTotals::default();
+        if vector {
+            spring_forces::<MEASURE>(springs, 7, x, v, &mut f, &mut totals);
+        } else {
+            spring_forces_scalar::<MEASURE>(springs, 7, x, v, &mut f, &mut totals);
+        }
+        (f.iter().flat_map(|p| p.to_array()).map(f64::to_bits).collect(), totals)
+    }
+
+    fn bits(t: &ForceTotals) -> [u64; 6] {
+        [
+            t.spring_energy.to_bits(),
+            t.damping_power.to_bits(),
+            t.drag_power.to_bits(),
+            t.external_power.to_bits(),
+            t.max_stretch.to_bits(),
+            t.max_stretch_spring as u64,
+        ]
+    }
+
+    proptest! {
+        #[test]
+        fn vector_and_scalar_spring_kernels_agree_bit_for_bit(
+            n in 2usize..12,
+            coords in prop::collection::vec(-2.0f64..2.0, 72),
+            raw in prop::collection::vec((0usize..12, 1usize..12, 0.0f64..1.5, 0.0f64..900.0, 0.0f64..3.0, 0u8..4), 0..40),
+            sorted in any::<bool>(),
+        ) {
+            // Particles (a few made to coincide, so some springs have zero length).
+            let x: Vec<DVec3> = (0..n).map(|i| DVec3::new(coords[3 * i], coords[3 * i + 1], coords[3 * i + 2])).collect();
+            let mut x = x;
+            if n > 3 { x[3] = x[2]; }
+            let v: Vec<DVec3> = (0..n).map(|i| DVec3::new(coords[36 + 3 * i], coords[37 + 3 * i], coords[38 + 3 * i])).collect();
+            let mut springs: Vec<Spring> = raw.iter().map(|&(a, db, rest, ks, kd, zero)| {
+                let a = a % n;
+                let b = (a + 1 + db % (n - 1)) % n;
+                Spring { a: a as u32, b: b as u32, rest_length: if zero == 0 { 0.0 } else { rest }, stiffness: ks, damping: kd }
+            }).collect();
+            if sorted { springs.sort_by_key(|s| s.a); }
+            let (fs, ts) = run::<true>(&springs, &x, &v, false);
+            let (fv, tv) = run::<true>(&springs, &x, &v, true);
+            prop_assert_eq!(&fs, &fv);
+            prop_assert_eq!(bits(&ts), bits(&tv));
+            let (fs0, _) = run::<false>(&springs, &x, &v, false);
+            let (fv0, _) = run::<false>(&springs, &x, &v, true);
+            prop_assert_eq!(&fs0, &fv0);
+            prop_assert_eq!(&fs0, &fs);
+        }
     }
 }

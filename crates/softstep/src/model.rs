@@ -114,7 +114,7 @@ impl Model {
 
     fn check_spring(&self, s: usize, sp: &Spring) -> Result<(), ModelError> {
         let n = self.mass.len() as u32;
-        let at = |f: &str| format!("springs[{s}].{f}");
+        let at = |f: &str| format!("springs[{s}].{f}"); // formatted only for an error
         if sp.a >= n {
             return Err(ModelError::new(
                 at("a"),
@@ -133,9 +133,9 @@ impl Model {
                 format!("a spring needs two different particles (a = b = {})", sp.a),
             ));
         }
-        non_negative(&at("stiffness"), sp.stiffness)?;
-        non_negative(&at("damping"), sp.damping)?;
-        non_negative(&at("rest_length"), sp.rest_length)?;
+        non_negative(format_args!("springs[{s}].stiffness"), sp.stiffness)?;
+        non_negative(format_args!("springs[{s}].damping"), sp.damping)?;
+        non_negative(format_args!("springs[{s}].rest_length"), sp.rest_length)?;
         Ok(())
     }
 
@@ -205,9 +205,9 @@ fn check_mass(i: usize, mass: f64) -> Result<(), ModelError> {
     Ok(())
 }
 
-fn non_negative(path: &str, x: f64) -> Result<(), ModelError> {
+fn non_negative(path: impl std::fmt::Display, x: f64) -> Result<(), ModelError> {
     if !x.is_finite() || x < 0.0 {
-        return Err(ModelError::new(path, format!("must be a finite number ≥ 0, got {x}")));
+        return Err(ModelError::new(path.to_string(), format!("must be a finite number ≥ 0, got {x}")));
     }
     Ok(())
 }

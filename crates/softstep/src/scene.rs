@@ -309,8 +309,8 @@ impl Scene {
             );
         }
         for (i, p) in self.particles.iter().enumerate() {
-            finite_vec(origin, &format!("particles[{i}].position"), p.position)?;
-            finite_vec(origin, &format!("particles[{i}].velocity"), p.velocity)?;
+            finite_vec(origin, format_args!("particles[{i}].position"), p.position)?;
+            finite_vec(origin, format_args!("particles[{i}].velocity"), p.velocity)?;
             if !p.mass.is_finite() || p.mass <= 0.0 {
                 return err(
                     format!("particles[{i}].mass"),
@@ -349,10 +349,10 @@ impl Scene {
                     format!("a spring needs two different particles (a = b = {})", sp.a),
                 );
             }
-            non_negative(origin, &format!("springs[{s}].stiffness"), sp.stiffness)?;
-            non_negative(origin, &format!("springs[{s}].damping"), sp.damping)?;
+            non_negative(origin, format_args!("springs[{s}].stiffness"), sp.stiffness)?;
+            non_negative(origin, format_args!("springs[{s}].damping"), sp.damping)?;
             if let Some(l) = sp.rest_length {
-                non_negative(origin, &format!("springs[{s}].rest_length"), l)?;
+                non_negative(origin, format_args!("springs[{s}].rest_length"), l)?;
             }
         }
         Ok(())
@@ -467,7 +467,7 @@ fn strip_position(msg: &str) -> String {
     }
 }
 
-fn finite_vec(origin: &str, path: &str, v: [f64; 3]) -> Result<(), SceneError> {
+fn finite_vec(origin: &str, path: impl std::fmt::Display, v: [f64; 3]) -> Result<(), SceneError> {
     match v.iter().position(|c| !c.is_finite()) {
         Some(k) => {
             Err(SceneError::new(origin, format!("{path}[{k}]"), format!("must be finite, got {}", v[k])))
@@ -476,16 +476,24 @@ fn finite_vec(origin: &str, path: &str, v: [f64; 3]) -> Result<(), SceneError> {
     }
 }
 
-fn non_negative(origin: &str, path: &str, x: f64) -> Result<(), SceneError> {
+fn non_negative(origin: &str, path: impl std::fmt::Display, x: f64) -> Result<(), SceneError> {
     if !x.is_finite() || x < 0.0 {
-        return Err(SceneError::new(origin, path, format!("must be a finite number ≥ 0, got {x}")));
+        return Err(SceneError::new(
+            origin,
+            path.to_string(),
+            format!("must be a finite number ≥ 0, got {x}"),
+        ));
     }
     Ok(())
 }
 
-fn positive(origin: &str, path: &str, x: f64) -> Result<(), SceneError> {
+fn positive(origin: &str, path: impl std::fmt::Display, x: f64) -> Result<(), SceneError> {
     if !x.is_finite() || x <= 0.0 {
-        return Err(SceneError::new(origin, path, format!("must be a finite number > 0, got {x}")));
+        return Err(SceneError::new(
+            origin,
+            path.to_string(),
+            format!("must be a finite number > 0, got {x}"),
+        ));
     }
     Ok(())
 }
