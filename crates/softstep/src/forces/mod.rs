@@ -1,0 +1,278 @@
+//! Forces: springs, gravity, viscous drag, the user force and the mouse spring — and the particle
+//! world as an ODE, `y = [x, v]`, `x' = v`, `v' = a(x, v) = F(x, v) / m + g`.
+//!
+//! One kernel computes every force. Its `MEASURE` variant also returns, at almost no cost, the
+//! energy terms and powers of the state it evaluated (spring potential, damping and drag power,
+//! external power, worst stretch): the world calls that variant once per step, at the start state,
+//! and the energy audit reads it. The other evaluations (an integrator's later stages) skip it.
+
+use glam::DVec3;
+
+use crate::integrate::{ForceJacobian, JacobianMode, Ode, SecondOrder};
+use crate::model::Model;
+
+mod parallel;
+mod springs;
+
+pub use parallel::ParallelForces;
+use springs::serial_spring_forces;
+
+/// The mouse spring: pulls selected particles toward a target point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MouseSpring {
+    /// Stiffness ks_mouse, N/m: the force on each attached particle is ks_mouse·(target − x).
+    /// Default 2.0.
+    pub stiffness: f64,
+    /// Where the mouse is, m.
+    pub target: DVec3,
+    /// The attached particles.
+    pub particles: Vec<u32>,
+}
+
+/// Forces the user applies from outside: a push and the mouse spring. They do work on the system,
+/// which the energy audit books as external work.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExternalForces {
+    /// The user force, N, applied to each of `user_particles` (the arrow keys of the classic demo).
+    pub user_force: DVec3,
+    /// Particles the user force acts on.
+    pub user_particles: Vec<u32>,
+    /// The mouse spring, when the mouse is dragging.
+    pub mouse: Option<MouseSpring>,
+}
+
+impl Default for ExternalForces {
+    fn default() -> Self {
+        ExternalForces { user_force: DVec3::ZERO, user_particles: Vec::new(), mouse: None }
+    }
+}
+
+/// What the measuring kernel learns about the state it evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceTotals {
+    /// Σ ½ ks (|d| − L)², J.
+    pub spring_energy: f64,
+    /// Power taken out by spring dampers, Σ kd ((dv·d)/|d|)², W (≥ 0).
+    pub damping_power: f64,
+    /// Power taken out by drag, Σ drag |v|² over free particles, W (≥ 0).
+    pub drag_power: f64,
+    /// Power put in by the user force and the mouse spring, Σ F·v, W.
+    pub external_power: f64,
+    /// Largest |d| / L over springs with L > 0 (1 = at rest); 0 with no such spring.
+    pub max_stretch: f64,
+    /// The spring with that stretch.
+    pub max_stretch_spring: u32,
+}
+
+/// Computes accelerations `a = F / m + g` (zero for pinned particles) at positions `x` and
+/// velocities `v`. With `MEASURE`, also returns the state's [`ForceTotals`].
+///
+/// No allocation; one pass over particles, one over springs, one over external forces.
+pub fn accelerations<const MEASURE: bool>(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    a: &mut [DVec3],
+) -> ForceTotals {
+    accelerations_with::<MEASURE>(model, ext, x, v, a, None)
+}
+
+/// [`accelerations`], with the spring pass split over the workers of `parallel` when given.
+pub fn accelerations_with<const MEASURE: bool>(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    a: &mut [DVec3],
+    parallel: Option<&mut ParallelForces>,
+) -> ForceTotals {
+    let n = model.len();
+    assert!(x.len() == n && v.len() == n && a.len() == n, "state and model sizes differ");
+    let inv_mass = model.inv_mass();
+    let env = &model.env;
+    let mut totals = ForceTotals::default();
+
+    // Drag on every particle: F = −drag·v (pinned particles have v = 0 and get a = 0 below).
+    for (ai, vi) in a.iter_mut().zip(v) {
+        *ai = -env.drag * *vi;
+    }
+    if MEASURE {
+        totals.drag_power =
+            (0..n).filter(|&i| inv_mass[i] > 0.0).map(|i| env.drag * v[i].length_squared()).sum();
+    }
+
+    match parallel {
+        Some(p) if p.workers() > 1 => p.spring_forces::<MEASURE>(model.springs(), x, v, a, &mut totals),
+        _ => serial_spring_forces::<MEASURE>(model.springs(), 0, x, v, a, &mut totals),
+    }
+
+    // The user force and the mouse spring.
+    if !ext.user_particles.is_empty() && ext.user_force != DVec3::ZERO {
+        for &i in &ext.user_particles {
+            let i = i as usize;
+            if i < n {
+                a[i] += ext.user_force;
+                if MEASURE && inv_mass[i] > 0.0 {
+                    totals.external_power += ext.user_force.dot(v[i]);
+                }
+            }
+        }
+    }
+    if let Some(mouse) = &ext.mouse {
+        for &i in &mouse.particles {
+            let i = i as usize;
+            if i < n {
+                let f = mouse.stiffness * (mouse.target - x[i]);
+                a[i] += f;
+                if MEASURE && inv_mass[i] > 0.0 {
+                    totals.external_power += f.dot(v[i]);
+                }
+            }
+        }
+    }
+
+    // Forces to accelerations; gravity is an acceleration. Pinned particles: inverse mass 0.
+    for (ai, &w) in a.iter_mut().zip(inv_mass) {
+        *ai = if w > 0.0 { *ai * w + env.gravity } else { DVec3::ZERO };
+    }
+    totals
+}
+
+/// The particle world seen as an ODE: the integrators' right-hand side. Counts its evaluations.
+pub struct ParticleSystem<'a> {
+    /// Masses, springs, constants.
+    pub model: &'a Model,
+    /// User and mouse forces.
+    pub external: &'a ExternalForces,
+    /// Right-hand-side (force) evaluations made through this system.
+    pub evaluations: u64,
+    /// Worker threads for the spring pass, if any.
+    pub parallel: Option<&'a mut ParallelForces>,
+    /// (α, β) of the last [`ForceJacobian::prepare`].
+    prepared: (f64, f64),
+}
+
+impl<'a> ParticleSystem<'a> {
+    /// Wraps a model and its external forces.
+    pub fn new(model: &'a Model, external: &'a ExternalForces) -> Self {
+        ParticleSystem { model, external, evaluations: 0, parallel: None, prepared: (0.0, 0.0) }
+    }
+}
+
+impl SecondOrder for ParticleSystem<'_> {
+    fn accel(&mut self, _t: f64, x: &[f64], v: &[f64], a: &mut [f64]) {
+        self.evaluations += 1;
+        accelerations_with::<false>(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            bytemuck::cast_slice_mut(a),
+            self.parallel.as_deref_mut(),
+        );
+    }
+
+    fn jacobian(&mut self) -> Option<&mut dyn ForceJacobian> {
+        Some(self)
+    }
+}
+
+impl ForceJacobian for ParticleSystem<'_> {
+    fn inverse_mass(&self, w: &mut [f64]) {
+        for (wi, &m) in w.chunks_exact_mut(3).zip(self.model.inv_mass()) {
+            wi.fill(m);
+        }
+    }
+
+    fn apply(
+        &mut self,
+        _t: f64,
+        x: &[f64],
+        v: &[f64],
+        u: &[f64],
+        alpha: f64,
+        beta: f64,
+        mode: JacobianMode,
+        out: &mut [f64],
+    ) {
+        crate::jacobian::apply(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            bytemuck::cast_slice(u),
+            alpha,
+            beta,
+            mode,
+            bytemuck::cast_slice_mut(out),
+        );
+    }
+
+    fn prepare(
+        &mut self,
+        _t: f64,
+        x: &[f64],
+        _v: &[f64],
+        alpha: f64,
+        beta: f64,
+        mode: JacobianMode,
+        cache: &mut Vec<f64>,
+    ) -> bool {
+        self.prepared = (alpha, beta);
+        crate::jacobian::prepare(self.model, bytemuck::cast_slice(x), alpha, beta, mode, cache)
+    }
+
+    fn apply_prepared(&mut self, cache: &[f64], u: &[f64], out: &mut [f64]) {
+        let (alpha, beta) = self.prepared;
+        crate::jacobian::apply_prepared(
+            self.model,
+            self.external,
+            alpha,
+            beta,
+            cache,
+            bytemuck::cast_slice(u),
+            bytemuck::cast_slice_mut(out),
+        );
+    }
+
+    fn diagonal(
+        &mut self,
+        _t: f64,
+        x: &[f64],
+        v: &[f64],
+        alpha: f64,
+        beta: f64,
+        mode: JacobianMode,
+        out: &mut [f64],
+    ) {
+        crate::jacobian::diagonal(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            alpha,
+            beta,
+            mode,
+            bytemuck::cast_slice_mut(out),
+        );
+    }
+}
+
+impl Ode for ParticleSystem<'_> {
+    fn dim(&self) -> usize {
+        6 * self.model.len()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        let half = y.len() / 2;
+        let (x, v) = y.split_at(half);
+        let (dx, dv) = dydt.split_at_mut(half);
+        dx.copy_from_slice(v);
+        self.accel(t, x, v, dv);
+    }
+
+    fn second_order(&mut self) -> Option<&mut dyn SecondOrder> {
+        Some(self)
+    }
+}

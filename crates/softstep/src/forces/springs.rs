@@ -1,0 +1,233 @@
+//! The spring pass: every spring's force law, scattered into the particles' forces, with the
+//! measurements of the measuring variant. One scalar loop (wasm, CPUs without AVX) and one AVX
+//! loop (`avx.rs`) that does the same operations in the same order, so the same bits.
+
+use glam::DVec3;
+
+use super::ForceTotals;
+use crate::model::Spring;
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+mod avx;
+
+/// The spring pass on the calling thread: four at a time with AVX, one at a time elsewhere.
+#[inline(always)]
+pub(super) fn serial_spring_forces<const MEASURE: bool>(
+    springs: &[Spring],
+    first_index: usize,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    avx::spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    spring_forces_scalar::<MEASURE>(springs, first_index, x, v, f, totals);
+}
+
+/// [`spring_forces`] one spring at a time, for wasm and CPUs without AVX: the same operations in
+/// the same order as the vector loop (scalar and vector square roots and divisions round alike; the
+/// same [`Scatter`] run sums; the same four measurement lanes), so the same bits. In wasm lane
+/// buffers and software pipelining cost more than they save: jello-10 under RK4 at 10 steps a frame
+/// took 5.0–5.2 ms a frame with them in headless Chromium and 4.1–4.3 ms without (native 3.2 ms),
+/// measured by scripts/bench-web.sh's loop.
+#[inline(always)]
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
+fn spring_forces_scalar<const MEASURE: bool>(
+    springs: &[Spring],
+    first_index: usize,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
+    for (s, sp) in springs.iter().enumerate() {
+        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`
+        // and `v` have `model.len()` entries (asserted by `accelerations`).
+        unsafe { pass.add(s, sp, x, v) };
+    }
+    pass.finish(totals);
+}
+
+/// One pass of the spring kernels: the scatter and (with `MEASURE`) the measurement lanes; the
+/// scalar loop also takes its force law from here.
+struct SpringPass<const MEASURE: bool> {
+    scatter: Scatter,
+    first_index: usize,
+    measure: Lanes,
+}
+
+/// The measurements of a spring pass in four lanes: spring `s` of the pass goes to lane `s mod 4`,
+/// so the vector loop keeps them in one register each and the scalar loop gives the same bits.
+#[derive(Default)]
+struct Lanes {
+    /// Σ ½ ks (|d| − L)², J.
+    energy: [f64; 4],
+    /// Σ kd ((dv·d)/|d|)², W.
+    damping_power: [f64; 4],
+    /// Largest |d| / L of the lane (a spring replaces the lane's maximum when |d| > max·L).
+    max_stretch: [f64; 4],
+    /// Index in the pass of the spring with that stretch.
+    max_spring: [usize; 4],
+}
+
+impl<const MEASURE: bool> SpringPass<MEASURE> {
+    fn new(springs: &[Spring], first_index: usize, f: &mut [DVec3]) -> Option<Self> {
+        let first = springs.first()?;
+        Some(SpringPass {
+            scatter: Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO },
+            first_index,
+            measure: Lanes::default(),
+        })
+    }
+
+    /// Spring `s` of the pass: its force law, its scatter and its measurement.
+    ///
+    /// # Safety
+    /// The spring's ends must be in range for `x`, `v` and the pass's `f`.
+    #[inline(always)]
+    unsafe fn add(&mut self, s: usize, sp: &Spring, x: &[DVec3], v: &[DVec3]) {
+        let (a, b) = (sp.a as usize, sp.b as usize);
+        debug_assert!(a < x.len() && b < x.len() && a != b);
+        let d = *x.get_unchecked(a) - *x.get_unchecked(b);
+        let dv = *v.get_unchecked(a) - *v.get_unchecked(b);
+        let len2 = d.length_squared();
+        let len = len2.sqrt();
+        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
+        let stretch = len - sp.rest_length;
+        let rate = dv.dot(d) * inv_len; // d|d|/dt
+        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
+        self.scatter.add(sp, force);
+        if MEASURE {
+            let m = &mut self.measure;
+            let l = s % 4;
+            m.energy[l] += 0.5 * sp.stiffness * stretch * stretch;
+            m.damping_power[l] += sp.damping * rate * rate;
+            // Compare by multiplication; divide only for a new maximum.
+            if sp.rest_length > 0.0 && len > m.max_stretch[l] * sp.rest_length {
+                m.max_stretch[l] = len / sp.rest_length;
+                m.max_spring[l] = s;
+            }
+        }
+    }
+
+    /// Stores the last run's force and adds the measurements into `totals`.
+    fn finish(mut self, totals: &mut ForceTotals) {
+        self.scatter.flush();
+        if MEASURE {
+            let m = &self.measure;
+            totals.spring_energy += (m.energy[0] + m.energy[1]) + (m.energy[2] + m.energy[3]);
+            totals.damping_power +=
+                (m.damping_power[0] + m.damping_power[1]) + (m.damping_power[2] + m.damping_power[3]);
+            // The largest lane; on a tie the first spring.
+            let best = (0..4).filter(|&l| m.max_stretch[l] > 0.0).max_by(|&i, &j| {
+                m.max_stretch[i].total_cmp(&m.max_stretch[j]).then(m.max_spring[j].cmp(&m.max_spring[i]))
+            });
+            if let Some(l) = best {
+                if m.max_stretch[l] > totals.max_stretch {
+                    totals.max_stretch = m.max_stretch[l];
+                    totals.max_stretch_spring = (self.first_index + m.max_spring[l]) as u32;
+                }
+            }
+        }
+    }
+}
+
+/// Adds spring forces into `f`, keeping the running sum for the current first particle.
+struct Scatter {
+    f: *mut DVec3,
+    run_a: usize,
+    /// Σ of the forces on `run_a` not yet stored.
+    run_force: DVec3,
+}
+
+impl Scatter {
+    /// Adds `force` to `sp.b` and `−force` to `sp.a`.
+    ///
+    /// # Safety
+    /// `sp.a` and `sp.b` must be in range for `f`.
+    #[inline(always)]
+    unsafe fn add(&mut self, sp: &Spring, force: DVec3) {
+        let a = sp.a as usize;
+        if a != self.run_a {
+            *self.f.add(self.run_a) += self.run_force;
+            self.run_force = DVec3::ZERO;
+            self.run_a = a;
+        }
+        self.run_force -= force;
+        // `b != a`, so this store never aliases the pending run sum.
+        *self.f.add(sp.b as usize) += force;
+    }
+
+    fn flush(&mut self) {
+        // SAFETY: `run_a` is a spring end, in range.
+        unsafe { *self.f.add(self.run_a) += self.run_force };
+        self.run_force = DVec3::ZERO;
+    }
+}
+
+/// The AVX kernel and the scalar one (wasm's) give the same bits: forces and measurements.
+#[cfg(all(test, target_arch = "x86_64", target_feature = "avx"))]
+mod kernel_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn run<const MEASURE: bool>(
+        springs: &[Spring],
+        x: &[DVec3],
+        v: &[DVec3],
+        vector: bool,
+    ) -> (Vec<u64>, ForceTotals) {
+        let mut f = vec![DVec3::ZERO; x.len()];
+        let mut totals = ForceTotals::default();
+        if vector {
+            avx::spring_forces::<MEASURE>(springs, 7, x, v, &mut f, &mut totals);
+        } else {
+            spring_forces_scalar::<MEASURE>(springs, 7, x, v, &mut f, &mut totals);
+        }
+        (f.iter().flat_map(|p| p.to_array()).map(f64::to_bits).collect(), totals)
+    }
+
+    fn bits(t: &ForceTotals) -> [u64; 6] {
+        [
+            t.spring_energy.to_bits(),
+            t.damping_power.to_bits(),
+            t.drag_power.to_bits(),
+            t.external_power.to_bits(),
+            t.max_stretch.to_bits(),
+            t.max_stretch_spring as u64,
+        ]
+    }
+
+    proptest! {
+        #[test]
+        fn vector_and_scalar_spring_kernels_agree_bit_for_bit(
+            n in 2usize..12,
+            coords in prop::collection::vec(-2.0f64..2.0, 72),
+            raw in prop::collection::vec((0usize..12, 1usize..12, 0.0f64..1.5, 0.0f64..900.0, 0.0f64..3.0, 0u8..4), 0..40),
+            sorted in any::<bool>(),
+        ) {
+            // Particles (a few made to coincide, so some springs have zero length).
+            let x: Vec<DVec3> = (0..n).map(|i| DVec3::new(coords[3 * i], coords[3 * i + 1], coords[3 * i + 2])).collect();
+            let mut x = x;
+            if n > 3 { x[3] = x[2]; }
+            let v: Vec<DVec3> = (0..n).map(|i| DVec3::new(coords[36 + 3 * i], coords[37 + 3 * i], coords[38 + 3 * i])).collect();
+            let mut springs: Vec<Spring> = raw.iter().map(|&(a, db, rest, ks, kd, zero)| {
+                let a = a % n;
+                let b = (a + 1 + db % (n - 1)) % n;
+                Spring { a: a as u32, b: b as u32, rest_length: if zero == 0 { 0.0 } else { rest }, stiffness: ks, damping: kd }
+            }).collect();
+            if sorted { springs.sort_by_key(|s| s.a); }
+            let (fs, ts) = run::<true>(&springs, &x, &v, false);
+            let (fv, tv) = run::<true>(&springs, &x, &v, true);
+            prop_assert_eq!(&fs, &fv);
+            prop_assert_eq!(bits(&ts), bits(&tv));
+            let (fs0, _) = run::<false>(&springs, &x, &v, false);
+            let (fv0, _) = run::<false>(&springs, &x, &v, true);
+            prop_assert_eq!(&fs0, &fv0);
+            prop_assert_eq!(&fs0, &fs);
+        }
+    }
+}

@@ -1,0 +1,172 @@
+//! The AVX spring loop: four springs at a time in registers.
+
+use glam::DVec3;
+
+use super::{ForceTotals, SpringPass};
+use crate::model::Spring;
+
+/// Adds every spring's force to `f`. The hot loop of the engine (with AVX; elsewhere
+/// [`spring_forces_scalar`], the same arithmetic in the same order, so the same bits).
+///
+/// Springs go four at a time, all their arithmetic in AVX registers:
+/// - each spring's separation `d = x_a − x_b` and `dv = v_a − v_b` is taken as an (x, y) pair and
+///   a z, and the four pairs are transposed into lanes `dx, dy, dz` (six shuffles per quad); the
+///   spring constants come from one 4×4 transpose of the four 32-byte `Spring`s;
+/// - the force law runs once for four springs: one `sqrt`, one division (the divider's throughput
+///   bounds a scalar loop; IEEE 754 rounds both exactly, so lanes give the scalar bits), and no
+///   fused multiply–adds (they would round differently from wasm);
+/// - the forces are transposed back and scattered in spring order: `f_b` as an (x, y) pair and a
+///   z, and the force on `a` summed in registers over the run of springs that share their first
+///   particle (every preset, and the benchmark lattice, emits a particle's springs together) and
+///   stored once, which breaks the store-to-load chain through memory a naive `f[a] -= F` puts
+///   on every spring.
+///
+/// With `MEASURE` the energy, damping power and worst stretch are kept in four lanes (spring `s`
+/// of the pass in lane `s mod 4`), which the scalar loop reproduces.
+///
+/// Measured on jello-20 (`make bench`), against the C reference: scalar with a naive scatter
+/// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, quads with only the square
+/// roots and divisions in vectors 0.95–0.97×, this loop: see `make bench` and docs/integrators.md.
+#[inline(always)]
+pub(super) fn spring_forces<const MEASURE: bool>(
+    springs: &[Spring],
+    first_index: usize,
+    x: &[DVec3],
+    v: &[DVec3],
+    f: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    use std::arch::x86_64::*;
+    let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
+    let xp = x.as_ptr() as *const f64;
+    let vp = v.as_ptr() as *const f64;
+    let fp = pass.scatter.f as *mut f64;
+    let mut quads = springs.chunks_exact(4);
+    // SAFETY (whole block): AVX is enabled at compile time (this function's cfg). `Model`
+    // guarantees every spring's ends are in range (`check_spring`), `x`, `v` and `f` have
+    // `model.len()` entries (asserted by `accelerations`), and `DVec3` is three packed f64, so
+    // particle `i`'s coordinates are `p[3i..3i + 3]`; a `Spring` is 32 bytes (`repr(C)`: the
+    // indices, then L, ks, kd), read here as four f64 of which the first is not used as a number.
+    unsafe {
+        let zero = _mm256_setzero_pd();
+        let one = _mm256_set1_pd(1.0);
+        let half = _mm256_set1_pd(0.5);
+        let mut run_a = pass.scatter.run_a;
+        let mut run_xy = _mm_setzero_pd();
+        let mut run_z = 0.0f64;
+        let mut energy = zero;
+        let mut damping = zero;
+        let mut max_stretch = zero;
+        let mut max_spring = zero;
+        let mut index = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+        let four = _mm256_set1_pd(4.0);
+        for q in quads.by_ref() {
+            let ends = [(q[0].a, q[0].b), (q[1].a, q[1].b), (q[2].a, q[2].b), (q[3].a, q[3].b)];
+            // Separations, spring by spring: an (x, y) pair and a z.
+            let mut dxy = [_mm_setzero_pd(); 4];
+            let mut dvxy = [_mm_setzero_pd(); 4];
+            let mut dz = [0.0; 4];
+            let mut dvz = [0.0; 4];
+            for k in 0..4 {
+                let (a, b) = (3 * ends[k].0 as usize, 3 * ends[k].1 as usize);
+                dxy[k] = _mm_sub_pd(_mm_loadu_pd(xp.add(a)), _mm_loadu_pd(xp.add(b)));
+                dvxy[k] = _mm_sub_pd(_mm_loadu_pd(vp.add(a)), _mm_loadu_pd(vp.add(b)));
+                dz[k] = *xp.add(a + 2) - *xp.add(b + 2);
+                dvz[k] = *vp.add(a + 2) - *vp.add(b + 2);
+            }
+            // Into lanes: [x0 y0 | x2 y2] and [x1 y1 | x3 y3] unpack to [x0 x1 | x2 x3], [y0 y1 | y2 y3].
+            let lo = _mm256_set_m128d(dxy[2], dxy[0]);
+            let hi = _mm256_set_m128d(dxy[3], dxy[1]);
+            let (dx, dy) = (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi));
+            let dz = _mm256_set_pd(dz[3], dz[2], dz[1], dz[0]);
+            let lo = _mm256_set_m128d(dvxy[2], dvxy[0]);
+            let hi = _mm256_set_m128d(dvxy[3], dvxy[1]);
+            let (dvx, dvy) = (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi));
+            let dvz = _mm256_set_pd(dvz[3], dvz[2], dvz[1], dvz[0]);
+            // The constants: rows [ends, L, ks, kd] of the four springs, transposed.
+            let base = q.as_ptr() as *const f64;
+            let (s0, s1) = (_mm256_loadu_pd(base), _mm256_loadu_pd(base.add(4)));
+            let (s2, s3) = (_mm256_loadu_pd(base.add(8)), _mm256_loadu_pd(base.add(12)));
+            let (t0, t1) = (_mm256_unpacklo_pd(s0, s1), _mm256_unpackhi_pd(s0, s1)); // [e e|ks ks], [L L|kd kd]
+            let (t2, t3) = (_mm256_unpacklo_pd(s2, s3), _mm256_unpackhi_pd(s2, s3));
+            let rest = _mm256_permute2f128_pd(t1, t3, 0x20);
+            let kd = _mm256_permute2f128_pd(t1, t3, 0x31);
+            let ks = _mm256_permute2f128_pd(t0, t2, 0x31);
+            // The force law (the scalar loop's `SpringPass::add`, lane by lane).
+            let len2 = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                _mm256_mul_pd(dz, dz),
+            );
+            let len = _mm256_sqrt_pd(len2);
+            let inv = _mm256_andnot_pd(_mm256_cmp_pd(len2, zero, _CMP_EQ_OQ), _mm256_div_pd(one, len));
+            let stretch = _mm256_sub_pd(len, rest);
+            let dot = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dvx, dx), _mm256_mul_pd(dvy, dy)),
+                _mm256_mul_pd(dvz, dz),
+            );
+            let rate = _mm256_mul_pd(dot, inv);
+            let m = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(ks, stretch), _mm256_mul_pd(kd, rate)), inv);
+            let (fx, fy, fz) = (_mm256_mul_pd(dx, m), _mm256_mul_pd(dy, m), _mm256_mul_pd(dz, m));
+            if MEASURE {
+                let e = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(half, ks), stretch), stretch);
+                energy = _mm256_add_pd(energy, e);
+                damping = _mm256_add_pd(damping, _mm256_mul_pd(_mm256_mul_pd(kd, rate), rate));
+                let longer = _mm256_and_pd(
+                    _mm256_cmp_pd(rest, zero, _CMP_GT_OQ),
+                    _mm256_cmp_pd(len, _mm256_mul_pd(max_stretch, rest), _CMP_GT_OQ),
+                );
+                max_stretch = _mm256_blendv_pd(max_stretch, _mm256_div_pd(len, rest), longer);
+                max_spring = _mm256_blendv_pd(max_spring, index, longer);
+                index = _mm256_add_pd(index, four);
+            }
+            // Back to springs: (x, y) pairs and z's, scattered in spring order.
+            let lo = _mm256_unpacklo_pd(fx, fy); // [x0 y0 | x2 y2]
+            let hi = _mm256_unpackhi_pd(fx, fy); // [x1 y1 | x3 y3]
+            let fxy = [
+                _mm256_castpd256_pd128(lo),
+                _mm256_castpd256_pd128(hi),
+                _mm256_extractf128_pd(lo, 1),
+                _mm256_extractf128_pd(hi, 1),
+            ];
+            let mut fzs = [0.0; 4];
+            _mm256_storeu_pd(fzs.as_mut_ptr(), fz);
+            for k in 0..4 {
+                let (a, b) = (ends[k].0 as usize, ends[k].1 as usize);
+                if a != run_a {
+                    let p = fp.add(3 * run_a);
+                    _mm_storeu_pd(p, _mm_add_pd(_mm_loadu_pd(p), run_xy));
+                    *p.add(2) += run_z;
+                    run_xy = _mm_setzero_pd();
+                    run_z = 0.0;
+                    run_a = a;
+                }
+                run_xy = _mm_sub_pd(run_xy, fxy[k]);
+                run_z -= fzs[k];
+                // `b != a`, so this store never aliases the pending run sum.
+                let p = fp.add(3 * b);
+                _mm_storeu_pd(p, _mm_add_pd(_mm_loadu_pd(p), fxy[k]));
+                *p.add(2) += fzs[k];
+            }
+        }
+        // Hand the registers back to the scalar pass for the last springs.
+        let mut xy = [0.0; 2];
+        _mm_storeu_pd(xy.as_mut_ptr(), run_xy);
+        pass.scatter.run_a = run_a;
+        pass.scatter.run_force = DVec3::new(xy[0], xy[1], run_z);
+        if MEASURE {
+            let m = &mut pass.measure;
+            _mm256_storeu_pd(m.energy.as_mut_ptr(), energy);
+            _mm256_storeu_pd(m.damping_power.as_mut_ptr(), damping);
+            _mm256_storeu_pd(m.max_stretch.as_mut_ptr(), max_stretch);
+            let mut spring = [0.0; 4];
+            _mm256_storeu_pd(spring.as_mut_ptr(), max_spring);
+            m.max_spring = spring.map(|s| s as usize);
+        }
+    }
+    let base = springs.len() - quads.remainder().len();
+    for (r, sp) in quads.remainder().iter().enumerate() {
+        // SAFETY: as above.
+        unsafe { pass.add(base + r, sp, x, v) };
+    }
+    pass.finish(totals);
+}
