@@ -460,7 +460,7 @@ test('a URL with a bad value says so and the page still starts', async () => {
   await page.close();
 });
 
-test('determinism: wasm and native give the same state_hash for the same scene, method and steps', async () => {
+test('determinism: wasm and native give the same state_hash and audit for the same scene, method and steps', async () => {
   const native = process.env.NATIVE_HASH || join(ROOT, 'target', 'release', 'examples', 'native_hash');
   assert.ok(existsSync(native), `${native} is missing: scripts/test-web.sh builds it`);
   const cases = [
@@ -482,7 +482,7 @@ test('determinism: wasm and native give the same state_hash for the same scene, 
         const sim = window.softstep.engine.Sim.fromPreset(scene);
         sim.setMethod(method);
         for (let i = 0; i < steps; i++) if (!sim.step(h)) break;
-        const out = { hash: sim.stateHash(), steps: sim.steps() };
+        const out = { hash: sim.stateHash(), steps: sim.steps(), audit: [sim.springEnergy(), sim.dissipated(), sim.maxStretch()] };
         sim.free();
         return out;
       },
@@ -490,6 +490,9 @@ test('determinism: wasm and native give the same state_hash for the same scene, 
     );
     assert.equal(got.steps, want.steps, `${scene}/${method}: step count`);
     assert.equal(got.hash, want.state_hash, `${scene}/${method}: wasm ${got.hash} vs native ${want.state_hash}`);
+    // The kernel's measurements too, to the bit (JSON carries doubles exactly; null is a non-finite one).
+    const finite = (x) => (Number.isFinite(x) ? x : null);
+    assert.deepEqual(got.audit.map(finite), [want.spring_energy, want.dissipated, want.max_stretch], `${scene}/${method}: audit`);
     assert.match(got.hash, /^[0-9a-f]{16}$/);
   }
   await screenshot(page, 'determinism');

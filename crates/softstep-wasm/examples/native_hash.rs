@@ -1,8 +1,10 @@
 //! The native side of the wasm determinism test: steps a preset or scene file with the engine
-//! directly (no glue) and prints the state hash in the CLI's `state_hash` format.
+//! directly (no glue) and prints the state hash in the CLI's `state_hash` format, with the audit's
+//! spring energy, dissipated energy and worst stretch (the force kernel's measurements).
 //!
 //! `cargo run --release -p softstep-wasm --example native_hash -- SCENE METHOD STEPS H`
-//! prints `{"scene": …, "method": …, "steps": N, "h": H, "state_hash": "0123456789abcdef"}`.
+//! prints `{"scene": …, "method": …, "steps": N, "h": H, "exploded": …, "state_hash": "0123456789abcdef",
+//! "spring_energy": …, "dissipated": …, "max_stretch": …}`.
 
 use std::process::ExitCode;
 
@@ -39,6 +41,9 @@ fn main() -> ExitCode {
             "h": h,
             "exploded": exploded,
             "state_hash": format!("{:016x}", world.state().hash_bits()),
+            "spring_energy": world.audit().current.spring,
+            "dissipated": world.audit().dissipated(),
+            "max_stretch": world.audit().max_stretch,
         })
         .to_string())
     };

@@ -607,6 +607,12 @@ impl Sim {
         self.world.audit().dissipated()
     }
 
+    /// Largest |d| / L any spring reached at an audited state so far (1 = at rest).
+    #[wasm_bindgen(js_name = maxStretch)]
+    pub fn max_stretch(&self) -> f64 {
+        self.world.audit().max_stretch
+    }
+
     /// Work done by the user and mouse forces so far, J.
     #[wasm_bindgen(js_name = externalWork)]
     pub fn external_work(&self) -> f64 {

@@ -1,9 +1,10 @@
 //! Collisions with the world box: six inward-facing planes at ±size/2 on each axis.
 //!
 //! The classic demo's approach: after a step, if a particle that was clear of the walls has
-//! crossed one, the step is too long — go back and find the time of contact by binary search
-//! (the world re-integrates the same step from the same start), bounce there, and integrate the
-//! rest of the step. Particles already touching a wall (resting contact) are not searched for;
+//! crossed one, the step is too long — go back and find the time of contact (the world
+//! re-integrates the same step from the same start, aiming each trial where the particles' velocities
+//! say the contact was and halving where they cannot tell), bounce there, and integrate the rest
+//! of the step. Particles already touching a wall (resting contact) are not searched for;
 //! they, and anything left after the bounded search, are projected back onto the plane and
 //! bounced at the end of the step, so no particle ever ends a step outside the box.
 //!
@@ -43,6 +44,46 @@ pub fn mark_free(half: DVec3, x: &[DVec3], inv_mass: &[f64], free: &mut [bool]) 
 /// The deepest penetration among free particles, m (0 when none crossed a wall).
 pub fn deepest_free_penetration(half: DVec3, x: &[DVec3], free: &[bool]) -> f64 {
     x.iter().zip(free).filter(|(_, &f)| f).map(|(xi, _)| penetration(half, *xi)).fold(0.0, f64::max)
+}
+
+/// How long ago every free particle past a wall by more than `target` was only `target` deep, s,
+/// on a constant-acceleration model of the motion since the start of the step: each particle
+/// moves with its velocity `v` now and the mean acceleration `(v − v_start) / elapsed` of the
+/// step so far, and the answer is the largest back-off over them. `None` when the model says one
+/// of them was never that shallow while moving outward (the search halves then).
+///
+/// A contact search aims its next trial there instead of halving blindly: the model is exact
+/// under gravity alone, so a falling particle is met within the tolerance at the first trial.
+pub fn contact_backoff(
+    half: DVec3,
+    x: &[DVec3],
+    v: &[DVec3],
+    v_start: &[DVec3],
+    elapsed: f64,
+    free: &[bool],
+    target: f64,
+) -> Option<f64> {
+    let mut back: f64 = 0.0;
+    for (((xi, vi), v0), _) in x.iter().zip(v).zip(v_start).zip(free).filter(|(_, &f)| f) {
+        for k in 0..3 {
+            let excess = xi[k].abs() - half[k] - target;
+            if excess > 0.0 {
+                // Outward speed u now and outward acceleration α: the depth τ seconds earlier was
+                // depth − u τ + ½ α τ²; solve for the first τ > 0 at which it is `target`
+                // (the root of the quadratic written without cancellation).
+                let out = xi[k].signum();
+                let u = vi[k] * out;
+                let alpha = (vi[k] - v0[k]) * out / elapsed;
+                let disc = u * u - 2.0 * alpha * excess;
+                let root = u + disc.max(0.0).sqrt();
+                if u.is_nan() || disc < 0.0 || root <= 0.0 {
+                    return None;
+                }
+                back = back.max(2.0 * excess / root);
+            }
+        }
+    }
+    back.is_finite().then_some(back)
 }
 
 /// Bounces every movable particle that touches or crossed a wall while moving into it, and

@@ -358,8 +358,9 @@ impl World {
         report
     }
 
-    /// Stage 3: walls. If a free particle crossed one during the last `h`, binary-search the time
-    /// of contact, re-integrating from the snapshot, and stop the step there. Then bounce and
+    /// Stage 3: walls. If a free particle crossed one during the last `h`, search the time of
+    /// contact (aimed along the velocities, else halving), re-integrating from the snapshot, and
+    /// stop the step there. Then bounce and
     /// project everything touching a wall. Returns the time actually covered and whether any
     /// particle bounced.
     fn resolve_collisions(&mut self, h: f64, last_event: bool) -> (f64, bool) {
@@ -380,11 +381,26 @@ impl World {
             let (mut lo, mut hi) = (0.0, h);
             let mut state_at_hi = false;
             let mut trials = 0;
+            // The state is at `hi` (someone too deep): aim where the particles' motion says they
+            // were half the tolerance deep; otherwise, or when that falls outside (lo, hi), halve.
+            let mut at_hi = true;
             while trials < CONTACT_BISECTIONS {
                 let mid = 0.5 * (lo + hi);
-                self.integrate(mid);
+                let aim = if at_hi {
+                    let (x, v) = (self.state.x(), self.state.v());
+                    let v_start: &[DVec3] = bytemuck::cast_slice(&self.scratch.y0[x.len() * 3..]);
+                    collide::contact_backoff(half, x, v, v_start, hi, &self.scratch.free, 0.5 * tolerance)
+                        .map(|back| hi - back)
+                        .filter(|&t| t > lo && t < hi)
+                        .unwrap_or(mid)
+                } else {
+                    mid
+                };
+                self.integrate(aim);
+                let mid = aim;
                 trials += 1;
                 let d = depth(self);
+                at_hi = d > 0.0;
                 if d > 0.0 {
                     hi = mid;
                     if d <= tolerance {

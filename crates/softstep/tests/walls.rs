@@ -76,3 +76,38 @@ fn a_resting_brick_stays_on_the_floor_without_sinking_or_sticking() {
     let speed = w.state().v().iter().map(|v| v.length()).fold(0.0, f64::max);
     assert!(speed < 0.05, "settled, fastest particle {speed} m/s");
 }
+
+#[test]
+fn a_time_of_contact_is_found_in_one_trial_aimed_along_the_velocity() {
+    // A particle falls onto the floor at about 7.7 m/s with a 10 ms step: it would cross up to
+    // 77 mm in a step, 270 times the contact tolerance (1e-4 of the 2 m half-box), which halving
+    // needs 8 trials to resolve. Aimed along the velocity, one trial lands within the tolerance:
+    // the step that meets the floor costs its own 4 evaluations, 3 for the trial and 4 for the
+    // rest of the step after the bounce.
+    let mut s = common::scene("drag");
+    s.environment.drag = 0.0;
+    s.environment.gravity = [0.0, -9.81, 0.0];
+    s.environment.restitution = 1.0;
+    s.environment.world_box = Some([4.0, 4.0, 4.0]);
+    s.particles[0].velocity = [0.0; 3];
+    s.particles[0].position = [0.0, 1.0, 0.0]; // 3 m above the floor at y = −2
+    let mut w = common::world(&s, Method::Rk4);
+    for _ in 0..200 {
+        let (evals, contacts) = (w.stats().force_evaluations, w.stats().contacts);
+        let v_before = w.state().v()[0].y;
+        w.step(0.01).unwrap();
+        if w.stats().contacts > contacts {
+            assert_eq!(w.stats().force_evaluations - evals, 11, "evaluations in the contact step");
+            // Elastic: the speed after the bounce is the speed at impact, up to the gravity
+            // gained over the rest of the step and the tolerance's worth of fall.
+            let v_after = w.state().v()[0].y;
+            assert!(
+                v_after > 0.0 && (v_after - (-v_before)).abs() < 9.81 * 0.01 + 0.05,
+                "{v_before} → {v_after}"
+            );
+            assert!(w.state().x()[0].y >= -2.0 && w.state().x()[0].y < -2.0 + 0.1);
+            return;
+        }
+    }
+    panic!("the particle never reached the floor");
+}

@@ -1,6 +1,7 @@
 //! The spring pass: every spring's force law, scattered into the particles' forces, with the
-//! measurements of the measuring variant. One scalar loop (wasm, CPUs without AVX) and one AVX
-//! loop (`avx.rs`) that does the same operations in the same order, so the same bits.
+//! measurements of the measuring variant. A scalar loop (CPUs without AVX or wasm SIMD), an AVX
+//! loop (`avx.rs`, four springs in one register) and a wasm SIMD loop (`simd128.rs`, four springs
+//! as two pairs of lanes) that do the same operations in the same order, so the same bits.
 
 use glam::DVec3;
 
@@ -9,8 +10,11 @@ use crate::model::Spring;
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
 mod avx;
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod simd128;
 
-/// The spring pass on the calling thread: four at a time with AVX, one at a time elsewhere.
+/// The spring pass on the calling thread: four at a time with AVX or wasm SIMD, one at a time
+/// elsewhere.
 #[inline(always)]
 pub(super) fn serial_spring_forces<const MEASURE: bool>(
     springs: &[Spring],
@@ -22,18 +26,26 @@ pub(super) fn serial_spring_forces<const MEASURE: bool>(
 ) {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
     avx::spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    simd128::spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
+    #[cfg(not(any(
+        all(target_arch = "x86_64", target_feature = "avx"),
+        all(target_arch = "wasm32", target_feature = "simd128")
+    )))]
     spring_forces_scalar::<MEASURE>(springs, first_index, x, v, f, totals);
 }
 
-/// [`spring_forces`] one spring at a time, for wasm and CPUs without AVX: the same operations in
-/// the same order as the vector loop (scalar and vector square roots and divisions round alike; the
-/// same [`Scatter`] run sums; the same four measurement lanes), so the same bits. In wasm lane
-/// buffers and software pipelining cost more than they save: jello-10 under RK4 at 10 steps a frame
-/// took 5.0–5.2 ms a frame with them in headless Chromium and 4.1–4.3 ms without (native 3.2 ms),
-/// measured by scripts/bench-web.sh's loop.
+/// The spring pass one spring at a time, for CPUs without AVX and wasm without SIMD: the
+/// definition the vector loops follow (scalar and vector square roots and divisions round alike;
+/// the same [`Scatter`] run sums; the same four measurement lanes), so they give its bits.
 #[inline(always)]
-#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
+#[cfg_attr(
+    any(
+        all(target_arch = "x86_64", target_feature = "avx"),
+        all(target_arch = "wasm32", target_feature = "simd128")
+    ),
+    allow(dead_code)
+)]
 fn spring_forces_scalar<const MEASURE: bool>(
     springs: &[Spring],
     first_index: usize,
