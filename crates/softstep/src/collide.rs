@@ -32,12 +32,13 @@ pub fn penetration(half: DVec3, x: DVec3) -> f64 {
     out.max_element().max(0.0)
 }
 
-/// Marks the particles that are clear of every wall (farther than the slop): the ones whose
-/// crossing calls for a time-of-contact search. Pinned particles are never free.
-pub fn mark_free(half: DVec3, x: &[DVec3], inv_mass: &[f64], free: &mut [bool]) {
-    let slop = CONTACT_SLOP * half.max_element();
+/// Marks the particles farther than `band` (m) from every wall: the ones whose crossing calls for
+/// a time-of-contact search. Particles within the band are touching a wall (resting on it, or
+/// vibrating against it): their crossings are projected and bounced at the end of the step.
+/// Pinned particles are never free.
+pub fn mark_free(half: DVec3, band: f64, x: &[DVec3], inv_mass: &[f64], free: &mut [bool]) {
     for ((f, xi), &w) in free.iter_mut().zip(x).zip(inv_mass) {
-        *f = w > 0.0 && (half - xi.abs()).min_element() > slop;
+        *f = w > 0.0 && (half - xi.abs()).min_element() > band;
     }
 }
 

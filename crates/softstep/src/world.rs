@@ -26,9 +26,10 @@ use crate::state::State;
 pub const MAX_CONTACT_EVENTS: usize = 4;
 /// Binary-search iterations to locate one time of contact, at most (resolves it to h / 2¹⁶).
 pub const CONTACT_BISECTIONS: usize = 16;
-/// A free particle found past a wall by less than this fraction of the box's largest half-size
-/// is projected back without searching for its time of contact (the contact slop: 0.75 mm in the
-/// classic 15 m box). The search stops once the state is within it.
+/// The contact tolerance, as a fraction of the box's largest half-size (0.75 mm in the classic
+/// 15 m box). A particle that starts a step within it of a wall is touching the wall, and one found
+/// past a wall by less than it is projected back: neither calls for a search of the time of contact.
+/// The search stops once the state is within it.
 pub const CONTACT_TOLERANCE: f64 = 1e-4;
 
 /// How time is stepped.
@@ -326,7 +327,8 @@ impl World {
         self.stats.force_evaluations += 1;
         free.resize(x.len(), false);
         if let Some(half_box) = collide::half_extent(&self.model.env) {
-            collide::mark_free(half_box, x, self.model.inv_mass(), free);
+            let band = CONTACT_TOLERANCE * half_box.max_element();
+            collide::mark_free(half_box, band, x, self.model.inv_mass(), free);
         }
         let terms = if MEASURE {
             EnergyTerms::of(&self.model, x, v, totals.spring_energy)

@@ -115,8 +115,11 @@ pub(super) fn spring_forces<const MEASURE: bool>(
                     _mm256_cmp_pd(rest, zero, _CMP_GT_OQ),
                     _mm256_cmp_pd(len, _mm256_mul_pd(max_stretch, rest), _CMP_GT_OQ),
                 );
-                max_stretch = _mm256_blendv_pd(max_stretch, _mm256_div_pd(len, rest), longer);
-                max_spring = _mm256_blendv_pd(max_spring, index, longer);
+                // Divide only for a new maximum (rare once the pass is under way: the divider is busy).
+                if _mm256_movemask_pd(longer) != 0 {
+                    max_stretch = _mm256_blendv_pd(max_stretch, _mm256_div_pd(len, rest), longer);
+                    max_spring = _mm256_blendv_pd(max_spring, index, longer);
+                }
                 index = _mm256_add_pd(index, four);
             }
             // Back to springs: (x, y) pairs and z's, scattered in spring order.

@@ -10,7 +10,8 @@ use crate::model::Spring;
 /// Adds every spring's force to `f`: the wasm counterpart of the AVX loop (`avx.rs`), with the
 /// same operations in the same order as [`super::spring_forces_scalar`], so the same bits.
 ///
-/// wasm SIMD has two f64 lanes, so a quad of springs is two pairs. For each pair:
+/// wasm SIMD has two f64 lanes, so a quad of springs is two pairs, written out straight (no inner
+/// loop: V8 puts an interrupt check and spills on every loop back edge). For each pair:
 /// - the separations are taken as (x, y) pairs and a z, and shuffled into lanes `dx, dy, dz`;
 /// - the constants come from the two 32-byte `Spring`s as (ends, L) and (ks, kd) pairs;
 /// - one `f64x2.sqrt` and one `f64x2.div` serve two springs (IEEE 754 rounds them exactly, as
@@ -30,114 +31,32 @@ pub(super) fn spring_forces<const MEASURE: bool>(
     totals: &mut ForceTotals,
 ) {
     let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
-    let xp = x.as_ptr() as *const f64;
-    let vp = v.as_ptr() as *const f64;
-    let fp = pass.scatter.f as *mut f64;
+    let ptrs =
+        Ptrs { x: x.as_ptr() as *const f64, v: v.as_ptr() as *const f64, f: pass.scatter.f as *mut f64 };
     let mut quads = springs.chunks_exact(4);
-    // SAFETY (whole block): `Model` guarantees every spring's ends are in range (`check_spring`),
-    // `x`, `v` and `f` have `model.len()` entries (asserted by `accelerations`), and `DVec3` is
-    // three packed f64, so particle `i`'s coordinates are `p[3i..3i + 3]`; wasm loads and stores
-    // need no alignment. A `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read
-    // here as four f64 of which the first is not used as a number.
-    unsafe {
-        let mut run_a = pass.scatter.run_a;
-        let mut run_xy = f64x2_splat(0.0);
-        let mut run_z = 0.0f64;
-        let zero = f64x2_splat(0.0);
-        let mut energy = [zero; 2];
-        let mut damping = [zero; 2];
-        let mut max_stretch = [zero; 2];
-        let mut max_spring = [zero; 2];
-        let mut index = [f64x2(0.0, 1.0), f64x2(2.0, 3.0)];
-        for q in quads.by_ref() {
-            let mut fxy = [zero; 4];
-            let mut fz = [0.0; 4];
-            for (h, pair) in q.chunks_exact(2).enumerate() {
-                let ends = [
-                    (3 * pair[0].a as usize, 3 * pair[0].b as usize),
-                    (3 * pair[1].a as usize, 3 * pair[1].b as usize),
-                ];
-                let mut dxy = [zero; 2];
-                let mut dvxy = [zero; 2];
-                let mut dz = [0.0; 2];
-                let mut dvz = [0.0; 2];
-                for k in 0..2 {
-                    let (a, b) = ends[k];
-                    let load = |p: *const f64| v128_load(p as *const v128);
-                    dxy[k] = f64x2_sub(load(xp.add(a)), load(xp.add(b)));
-                    dvxy[k] = f64x2_sub(load(vp.add(a)), load(vp.add(b)));
-                    dz[k] = *xp.add(a + 2) - *xp.add(b + 2);
-                    dvz[k] = *vp.add(a + 2) - *vp.add(b + 2);
-                }
-                let (dx, dy) = (i64x2_shuffle::<0, 2>(dxy[0], dxy[1]), i64x2_shuffle::<1, 3>(dxy[0], dxy[1]));
-                let dz = f64x2(dz[0], dz[1]);
-                let (dvx, dvy) =
-                    (i64x2_shuffle::<0, 2>(dvxy[0], dvxy[1]), i64x2_shuffle::<1, 3>(dvxy[0], dvxy[1]));
-                let dvz = f64x2(dvz[0], dvz[1]);
-                let base = pair.as_ptr() as *const f64;
-                let (e0, c0) = (v128_load(base as *const v128), v128_load(base.add(2) as *const v128));
-                let (e1, c1) = (v128_load(base.add(4) as *const v128), v128_load(base.add(6) as *const v128));
-                let rest = i64x2_shuffle::<1, 3>(e0, e1);
-                let (ks, kd) = (i64x2_shuffle::<0, 2>(c0, c1), i64x2_shuffle::<1, 3>(c0, c1));
-                // The force law (the scalar loop's `SpringPass::add`, lane by lane).
-                let len2 = f64x2_add(f64x2_add(f64x2_mul(dx, dx), f64x2_mul(dy, dy)), f64x2_mul(dz, dz));
-                let len = f64x2_sqrt(len2);
-                let inv = v128_andnot(f64x2_div(f64x2_splat(1.0), len), f64x2_eq(len2, zero));
-                let stretch = f64x2_sub(len, rest);
-                let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
-                let rate = f64x2_mul(dot, inv);
-                let m = f64x2_mul(f64x2_add(f64x2_mul(ks, stretch), f64x2_mul(kd, rate)), inv);
-                let (fx, fy, fzs) = (f64x2_mul(dx, m), f64x2_mul(dy, m), f64x2_mul(dz, m));
-                if MEASURE {
-                    let e = f64x2_mul(f64x2_mul(f64x2_mul(f64x2_splat(0.5), ks), stretch), stretch);
-                    energy[h] = f64x2_add(energy[h], e);
-                    damping[h] = f64x2_add(damping[h], f64x2_mul(f64x2_mul(kd, rate), rate));
-                    let longer =
-                        v128_and(f64x2_gt(rest, zero), f64x2_gt(len, f64x2_mul(max_stretch[h], rest)));
-                    max_stretch[h] = v128_bitselect(f64x2_div(len, rest), max_stretch[h], longer);
-                    max_spring[h] = v128_bitselect(index[h], max_spring[h], longer);
-                    index[h] = f64x2_add(index[h], f64x2_splat(4.0));
-                }
-                fxy[2 * h] = i64x2_shuffle::<0, 2>(fx, fy);
-                fxy[2 * h + 1] = i64x2_shuffle::<1, 3>(fx, fy);
-                fz[2 * h] = f64x2_extract_lane::<0>(fzs);
-                fz[2 * h + 1] = f64x2_extract_lane::<1>(fzs);
-            }
-            // Scattered in spring order.
-            for k in 0..4 {
-                let (a, b) = (q[k].a as usize, q[k].b as usize);
-                if a != run_a {
-                    let p = fp.add(3 * run_a);
-                    v128_store(p as *mut v128, f64x2_add(v128_load(p as *const v128), run_xy));
-                    *p.add(2) += run_z;
-                    run_xy = zero;
-                    run_z = 0.0;
-                    run_a = a;
-                }
-                run_xy = f64x2_sub(run_xy, fxy[k]);
-                run_z -= fz[k];
-                // `b != a`, so this store never aliases the pending run sum.
-                let p = fp.add(3 * b);
-                v128_store(p as *mut v128, f64x2_add(v128_load(p as *const v128), fxy[k]));
-                *p.add(2) += fz[k];
-            }
+    let mut run = Run { a: pass.scatter.run_a, xy: f64x2_splat(0.0), z: 0.0 };
+    let mut lanes = [PairLanes::new(0.0), PairLanes::new(2.0)];
+    for q in quads.by_ref() {
+        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`,
+        // `v` and `f` have `model.len()` entries (asserted by `accelerations`).
+        unsafe {
+            pair::<MEASURE>(&ptrs, &q[0], &q[1], &mut run, &mut lanes[0]);
+            pair::<MEASURE>(&ptrs, &q[2], &q[3], &mut run, &mut lanes[1]);
         }
-        // Hand the registers back to the scalar pass for the last springs.
-        pass.scatter.run_a = run_a;
-        pass.scatter.run_force =
-            DVec3::new(f64x2_extract_lane::<0>(run_xy), f64x2_extract_lane::<1>(run_xy), run_z);
-        if MEASURE {
-            let m = &mut pass.measure;
-            for h in 0..2 {
-                m.energy[2 * h] = f64x2_extract_lane::<0>(energy[h]);
-                m.energy[2 * h + 1] = f64x2_extract_lane::<1>(energy[h]);
-                m.damping_power[2 * h] = f64x2_extract_lane::<0>(damping[h]);
-                m.damping_power[2 * h + 1] = f64x2_extract_lane::<1>(damping[h]);
-                m.max_stretch[2 * h] = f64x2_extract_lane::<0>(max_stretch[h]);
-                m.max_stretch[2 * h + 1] = f64x2_extract_lane::<1>(max_stretch[h]);
-                m.max_spring[2 * h] = f64x2_extract_lane::<0>(max_spring[h]) as usize;
-                m.max_spring[2 * h + 1] = f64x2_extract_lane::<1>(max_spring[h]) as usize;
-            }
+    }
+    // Hand the registers back to the scalar pass for the last springs.
+    pass.scatter.run_a = run.a;
+    pass.scatter.run_force =
+        DVec3::new(f64x2_extract_lane::<0>(run.xy), f64x2_extract_lane::<1>(run.xy), run.z);
+    if MEASURE {
+        let m = &mut pass.measure;
+        for (h, l) in lanes.iter().enumerate() {
+            m.energy[2 * h..2 * h + 2].copy_from_slice(&l.energy.lanes());
+            m.damping_power[2 * h..2 * h + 2].copy_from_slice(&l.damping.lanes());
+            m.max_stretch[2 * h..2 * h + 2].copy_from_slice(&l.max_stretch.lanes());
+            let [s0, s1] = l.max_spring.lanes();
+            m.max_spring[2 * h] = s0 as usize;
+            m.max_spring[2 * h + 1] = s1 as usize;
         }
     }
     let base = springs.len() - quads.remainder().len();
@@ -146,4 +65,129 @@ pub(super) fn spring_forces<const MEASURE: bool>(
         unsafe { pass.add(base + r, sp, x, v) };
     }
     pass.finish(totals);
+}
+
+/// Positions, velocities and forces as flat f64 arrays: particle `i` at `[3i..3i + 3]`.
+struct Ptrs {
+    x: *const f64,
+    v: *const f64,
+    f: *mut f64,
+}
+
+/// The run sum of the scatter in registers: the first particle and the force on it not yet stored.
+struct Run {
+    a: usize,
+    xy: v128,
+    z: f64,
+}
+
+/// Two of the four measurement lanes.
+struct PairLanes {
+    energy: V,
+    damping: V,
+    max_stretch: V,
+    max_spring: V,
+    /// The pass index of the pair's springs in the current quad.
+    index: V,
+}
+
+#[derive(Clone, Copy)]
+struct V(v128);
+
+impl V {
+    fn lanes(self) -> [f64; 2] {
+        [f64x2_extract_lane::<0>(self.0), f64x2_extract_lane::<1>(self.0)]
+    }
+}
+
+impl PairLanes {
+    fn new(first: f64) -> Self {
+        let zero = V(f64x2_splat(0.0));
+        PairLanes {
+            energy: zero,
+            damping: zero,
+            max_stretch: zero,
+            max_spring: zero,
+            index: V(f64x2(first, first + 1.0)),
+        }
+    }
+}
+
+/// Springs `s0` and `s1`: the force law in two lanes, the scatter and the measurement.
+///
+/// # Safety
+/// The springs' ends must be in range for the arrays behind `p`.
+#[inline(always)]
+unsafe fn pair<const MEASURE: bool>(
+    p: &Ptrs,
+    s0: &Spring,
+    s1: &Spring,
+    run: &mut Run,
+    lanes: &mut PairLanes,
+) {
+    let zero = f64x2_splat(0.0);
+    let load = |q: *const f64| v128_load(q as *const v128);
+    let (a0, b0) = (3 * s0.a as usize, 3 * s0.b as usize);
+    let (a1, b1) = (3 * s1.a as usize, 3 * s1.b as usize);
+    let dxy0 = f64x2_sub(load(p.x.add(a0)), load(p.x.add(b0)));
+    let dxy1 = f64x2_sub(load(p.x.add(a1)), load(p.x.add(b1)));
+    let dz = f64x2(*p.x.add(a0 + 2) - *p.x.add(b0 + 2), *p.x.add(a1 + 2) - *p.x.add(b1 + 2));
+    let dvxy0 = f64x2_sub(load(p.v.add(a0)), load(p.v.add(b0)));
+    let dvxy1 = f64x2_sub(load(p.v.add(a1)), load(p.v.add(b1)));
+    let dvz = f64x2(*p.v.add(a0 + 2) - *p.v.add(b0 + 2), *p.v.add(a1 + 2) - *p.v.add(b1 + 2));
+    let (dx, dy) = (i64x2_shuffle::<0, 2>(dxy0, dxy1), i64x2_shuffle::<1, 3>(dxy0, dxy1));
+    let (dvx, dvy) = (i64x2_shuffle::<0, 2>(dvxy0, dvxy1), i64x2_shuffle::<1, 3>(dvxy0, dvxy1));
+    // The constants: a `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read as
+    // (indices, L) and (ks, kd) pairs.
+    let (c0, c1) = (s0 as *const Spring as *const f64, s1 as *const Spring as *const f64);
+    // The force law (the scalar loop's `SpringPass::add`, lane by lane).
+    let len2 = f64x2_add(f64x2_add(f64x2_mul(dx, dx), f64x2_mul(dy, dy)), f64x2_mul(dz, dz));
+    let len = f64x2_sqrt(len2);
+    let inv = v128_andnot(f64x2_div(f64x2_splat(1.0), len), f64x2_eq(len2, zero));
+    let rest = i64x2_shuffle::<1, 3>(load(c0), load(c1));
+    let stretch = f64x2_sub(len, rest);
+    let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
+    let rate = f64x2_mul(dot, inv);
+    let (k0, k1) = (load(c0.add(2)), load(c1.add(2)));
+    let (ks, kd) = (i64x2_shuffle::<0, 2>(k0, k1), i64x2_shuffle::<1, 3>(k0, k1));
+    let m = f64x2_mul(f64x2_add(f64x2_mul(ks, stretch), f64x2_mul(kd, rate)), inv);
+    let (fx, fy, fz) = (f64x2_mul(dx, m), f64x2_mul(dy, m), f64x2_mul(dz, m));
+    if MEASURE {
+        let e = f64x2_mul(f64x2_mul(f64x2_mul(f64x2_splat(0.5), ks), stretch), stretch);
+        lanes.energy = V(f64x2_add(lanes.energy.0, e));
+        lanes.damping = V(f64x2_add(lanes.damping.0, f64x2_mul(f64x2_mul(kd, rate), rate)));
+        let longer = v128_and(f64x2_gt(rest, zero), f64x2_gt(len, f64x2_mul(lanes.max_stretch.0, rest)));
+        // Divide only for a new maximum (rare once the pass is under way: the divider is busy).
+        if v128_any_true(longer) {
+            lanes.max_stretch = V(v128_bitselect(f64x2_div(len, rest), lanes.max_stretch.0, longer));
+            lanes.max_spring = V(v128_bitselect(lanes.index.0, lanes.max_spring.0, longer));
+        }
+        lanes.index = V(f64x2_add(lanes.index.0, f64x2_splat(4.0)));
+    }
+    // Back to springs, scattered in spring order.
+    scatter(p, s0, i64x2_shuffle::<0, 2>(fx, fy), f64x2_extract_lane::<0>(fz), run);
+    scatter(p, s1, i64x2_shuffle::<1, 3>(fx, fy), f64x2_extract_lane::<1>(fz), run);
+}
+
+/// [`super::Scatter::add`] with the run sum in registers: `force` to `sp.b`, `−force` to `sp.a`.
+///
+/// # Safety
+/// The spring's ends must be in range for `p.f`.
+#[inline(always)]
+unsafe fn scatter(p: &Ptrs, sp: &Spring, fxy: v128, fz: f64, run: &mut Run) {
+    let a = sp.a as usize;
+    if a != run.a {
+        let q = p.f.add(3 * run.a);
+        v128_store(q as *mut v128, f64x2_add(v128_load(q as *const v128), run.xy));
+        *q.add(2) += run.z;
+        run.xy = f64x2_splat(0.0);
+        run.z = 0.0;
+        run.a = a;
+    }
+    run.xy = f64x2_sub(run.xy, fxy);
+    run.z -= fz;
+    // `b != a`, so this store never aliases the pending run sum.
+    let q = p.f.add(3 * sp.b as usize);
+    v128_store(q as *mut v128, f64x2_add(v128_load(q as *const v128), fxy));
+    *q.add(2) += fz;
 }
