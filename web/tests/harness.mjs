@@ -38,7 +38,13 @@ export async function serve(dir = DIST) {
     }
     try {
       const body = await readFile(file);
-      res.writeHead(200, { 'content-type': TYPES[extname(file)] ?? 'application/octet-stream' });
+      // Cross-origin isolated, as `softstep serve` serves it: performance.now() then resolves
+      // microseconds instead of Chromium's coarsened 0.1 ms, which the benchmark needs.
+      res.writeHead(200, {
+        'content-type': TYPES[extname(file)] ?? 'application/octet-stream',
+        'cross-origin-opener-policy': 'same-origin',
+        'cross-origin-embedder-policy': 'require-corp',
+      });
       res.end(body);
     } catch {
       res.writeHead(404).end('not found');

@@ -316,3 +316,23 @@ fn bench_reports_spring_evaluations_per_second() {
     assert!(b["spring_evals_per_second"].as_f64().unwrap() > 0.0);
     assert_eq!(b["force_evaluations"], 80, "20 RK4 steps");
 }
+
+#[test]
+fn a_closed_output_pipe_ends_the_program_without_a_panic() {
+    // `softstep scene jello-20 | head -1`: the reader goes away after one line.
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_softstep"))
+        .args(["scene", "jello-20"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap(); // then dropped: closed
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(first.trim(), "{");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "stderr: {err}");
+    assert_ne!(out.status.code(), Some(101), "exit status {:?}", out.status);
+}

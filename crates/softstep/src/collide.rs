@@ -28,8 +28,16 @@ pub fn half_extent(env: &Environment) -> Option<DVec3> {
 /// How far `x` is outside the box (0 inside), m.
 #[inline]
 pub fn penetration(half: DVec3, x: DVec3) -> f64 {
+    // Comparisons, not `f64::max`: wasm lowers that to a call to `fmax` (this runs per particle
+    // per contact trial).
     let out = x.abs() - half;
-    out.max_element().max(0.0)
+    let m = if out.x > out.y { out.x } else { out.y };
+    let m = if m > out.z { m } else { out.z };
+    if m > 0.0 {
+        m
+    } else {
+        0.0
+    }
 }
 
 /// Marks the particles farther than `band` (m) from every wall: the ones whose crossing calls for
@@ -38,13 +46,20 @@ pub fn penetration(half: DVec3, x: DVec3) -> f64 {
 /// Pinned particles are never free.
 pub fn mark_free(half: DVec3, band: f64, x: &[DVec3], inv_mass: &[f64], free: &mut [bool]) {
     for ((f, xi), &w) in free.iter_mut().zip(x).zip(inv_mass) {
-        *f = w > 0.0 && (half - xi.abs()).min_element() > band;
+        let gap = half - xi.abs();
+        *f = w > 0.0 && gap.x > band && gap.y > band && gap.z > band;
     }
 }
 
 /// The deepest penetration among free particles, m (0 when none crossed a wall).
 pub fn deepest_free_penetration(half: DVec3, x: &[DVec3], free: &[bool]) -> f64 {
-    x.iter().zip(free).filter(|(_, &f)| f).map(|(xi, _)| penetration(half, *xi)).fold(0.0, f64::max)
+    x.iter().zip(free).filter(|(_, &f)| f).map(|(xi, _)| penetration(half, *xi)).fold(0.0, |m, p| {
+        if p > m {
+            p
+        } else {
+            m
+        }
+    })
 }
 
 /// How long ago every free particle past a wall by more than `target` was only `target` deep, s,

@@ -129,24 +129,25 @@ unsafe fn pair<const MEASURE: bool>(
     let load = |q: *const f64| v128_load(q as *const v128);
     let (a0, b0) = (3 * s0.a as usize, 3 * s0.b as usize);
     let (a1, b1) = (3 * s1.a as usize, 3 * s1.b as usize);
+    // Written in the order the values are needed (V8 keeps the order and spills what lives long).
     let dxy0 = f64x2_sub(load(p.x.add(a0)), load(p.x.add(b0)));
     let dxy1 = f64x2_sub(load(p.x.add(a1)), load(p.x.add(b1)));
     let dz = f64x2(*p.x.add(a0 + 2) - *p.x.add(b0 + 2), *p.x.add(a1 + 2) - *p.x.add(b1 + 2));
-    let dvxy0 = f64x2_sub(load(p.v.add(a0)), load(p.v.add(b0)));
-    let dvxy1 = f64x2_sub(load(p.v.add(a1)), load(p.v.add(b1)));
-    let dvz = f64x2(*p.v.add(a0 + 2) - *p.v.add(b0 + 2), *p.v.add(a1 + 2) - *p.v.add(b1 + 2));
     let (dx, dy) = (i64x2_shuffle::<0, 2>(dxy0, dxy1), i64x2_shuffle::<1, 3>(dxy0, dxy1));
-    let (dvx, dvy) = (i64x2_shuffle::<0, 2>(dvxy0, dvxy1), i64x2_shuffle::<1, 3>(dvxy0, dvxy1));
-    // The constants: a `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read as
-    // (indices, L) and (ks, kd) pairs.
-    let (c0, c1) = (s0 as *const Spring as *const f64, s1 as *const Spring as *const f64);
     // The force law (the scalar loop's `SpringPass::add`, lane by lane).
     let len2 = f64x2_add(f64x2_add(f64x2_mul(dx, dx), f64x2_mul(dy, dy)), f64x2_mul(dz, dz));
     let len = f64x2_sqrt(len2);
     let inv = v128_andnot(f64x2_div(f64x2_splat(1.0), len), f64x2_eq(len2, zero));
+    let dvxy0 = f64x2_sub(load(p.v.add(a0)), load(p.v.add(b0)));
+    let dvxy1 = f64x2_sub(load(p.v.add(a1)), load(p.v.add(b1)));
+    let dvz = f64x2(*p.v.add(a0 + 2) - *p.v.add(b0 + 2), *p.v.add(a1 + 2) - *p.v.add(b1 + 2));
+    let (dvx, dvy) = (i64x2_shuffle::<0, 2>(dvxy0, dvxy1), i64x2_shuffle::<1, 3>(dvxy0, dvxy1));
+    let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
+    // The constants: a `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read as
+    // (indices, L) and (ks, kd) pairs.
+    let (c0, c1) = (s0 as *const Spring as *const f64, s1 as *const Spring as *const f64);
     let rest = i64x2_shuffle::<1, 3>(load(c0), load(c1));
     let stretch = f64x2_sub(len, rest);
-    let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
     let rate = f64x2_mul(dot, inv);
     let (k0, k1) = (load(c0.add(2)), load(c1.add(2)));
     let (ks, kd) = (i64x2_shuffle::<0, 2>(k0, k1), i64x2_shuffle::<1, 3>(k0, k1));
