@@ -1,7 +1,8 @@
 // The sandbox benchmark (run by scripts/bench-web.sh): jello-10 under RK4 at 10 steps of 1 ms per
 // frame. Prints (1) wasm vs native on the same work — the same frames of steps from the same start,
 // timed per frame; (2) the live page at 10 steps per frame: simulation ms per frame measured in
-// the page, and the frame rate headless Chromium reaches with its software renderer.
+// the page (the least disturbed of three 8-second windows, each the median of its last 300
+// frames), and the frame rate headless Chromium reaches with its software renderer.
 import { execFileSync } from 'node:child_process';
 import { serve, launch, open, screenshot } from './harness.mjs';
 
@@ -13,6 +14,8 @@ const FRAMES = Number(process.argv[2] ?? 200);
 const LIVE_SECONDS = Number(process.argv[3] ?? 8);
 /** Native and wasm alternate this many times; each frame's fastest round counts (the machine is shared). */
 const ROUNDS = Number(process.argv[4] ?? 3);
+/** Live windows of the page; the least disturbed counts. */
+const LIVE_ROUNDS = Number(process.argv[5] ?? 3);
 
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
@@ -48,24 +51,34 @@ try {
   await page.close();
 
   // The live page: the sandbox's own loop, 10 steps a frame, budget lifted so it measures the work.
-  const live = await open(context, server.url, `preset=${SCENE}&method=${METHOD}&maxStep=${H}&stepsPerFrame=${STEPS}&budgetMs=1000`);
-  const start = await live.evaluate(() => ({ t: performance.now(), frames: 0 }));
-  await live.evaluate(() => {
-    window.__frames = 0;
-    const tick = () => {
-      window.__frames++;
+  // The page shares the machine with the browser's renderer and whatever else runs, so it is
+  // opened LIVE_ROUNDS times and the least disturbed window (lowest median) counts, as for the
+  // rounds above; every window's median is reported.
+  const windows = [];
+  for (let round = 0; round < LIVE_ROUNDS; round++) {
+    const live = await open(context, server.url, `preset=${SCENE}&method=${METHOD}&maxStep=${H}&stepsPerFrame=${STEPS}&budgetMs=1000`);
+    const start = await live.evaluate(() => performance.now());
+    await live.evaluate(() => {
+      window.__frames = 0;
+      const tick = () => {
+        window.__frames++;
+        requestAnimationFrame(tick);
+      };
       requestAnimationFrame(tick);
-    };
-    requestAnimationFrame(tick);
-  });
-  await live.waitForTimeout(LIVE_SECONDS * 1000);
-  const liveOut = await live.evaluate(() => {
-    const { app } = window.softstep;
-    return { ms: app.plots.time.series[0].values.slice(), frames: window.__frames, now: performance.now(), t: app.sim.time() };
-  });
-  await screenshot(live, 'bench-jello-10');
-  await live.close();
-  const liveFps = liveOut.frames / ((liveOut.now - start.t) / 1000);
+    });
+    await live.waitForTimeout(LIVE_SECONDS * 1000);
+    const out = await live.evaluate(() => {
+      const { app } = window.softstep;
+      return { ms: app.plots.time.series[0].values.slice(), frames: window.__frames, now: performance.now(), t: app.sim.time() };
+    });
+    out.fps = out.frames / ((out.now - start) / 1000);
+    out.median = median(out.ms);
+    windows.push(out);
+    if (round === LIVE_ROUNDS - 1) await screenshot(live, 'bench-jello-10');
+    await live.close();
+  }
+  const liveOut = windows.reduce((best, w) => (w.median < best.median ? w : best));
+  const liveFps = liveOut.fps;
   const freeFall = Math.min(90, FRAMES); // before the lattice reaches the floor (≈ 1 s)
 
   // Every round does the same work frame by frame, so each frame's fastest round is its cost with
@@ -90,7 +103,8 @@ try {
     wasm_speed_vs_native_median: nativeMedian / wasmMedian,
     wasm_speed_vs_native_mean: nativeMean / wasmMean,
     same_state_hash: rounds.every((r) => r.native.state_hash === r.wasm.hash),
-    page_sim_ms_per_frame: { median: median(liveOut.ms), mean: mean(liveOut.ms), frames: liveOut.ms.length },
+    page_sim_ms_per_frame: { median: liveOut.median, mean: mean(liveOut.ms), frames: liveOut.ms.length },
+    page_window_medians: windows.map((w) => w.median),
     page_fps_headless_software: liveFps,
     page_simulated_seconds: liveOut.t,
   };

@@ -130,18 +130,13 @@ unsafe fn pair<const MEASURE: bool>(
     let (a0, b0) = (3 * s0.a as usize, 3 * s0.b as usize);
     let (a1, b1) = (3 * s1.a as usize, 3 * s1.b as usize);
     // Written in the order the values are needed (V8 keeps the order and spills what lives long).
-    let dxy0 = f64x2_sub(load(p.x.add(a0)), load(p.x.add(b0)));
-    let dxy1 = f64x2_sub(load(p.x.add(a1)), load(p.x.add(b1)));
-    let dz = f64x2(*p.x.add(a0 + 2) - *p.x.add(b0 + 2), *p.x.add(a1 + 2) - *p.x.add(b1 + 2));
-    let (dx, dy) = (i64x2_shuffle::<0, 2>(dxy0, dxy1), i64x2_shuffle::<1, 3>(dxy0, dxy1));
+    let shared = s0.a == s1.a; // usual: a particle's springs come together
+    let (dx, dy, dz) = separation(p.x, shared, a0, b0, a1, b1);
     // The force law (the scalar loop's `SpringPass::add`, lane by lane).
     let len2 = f64x2_add(f64x2_add(f64x2_mul(dx, dx), f64x2_mul(dy, dy)), f64x2_mul(dz, dz));
     let len = f64x2_sqrt(len2);
     let inv = v128_andnot(f64x2_div(f64x2_splat(1.0), len), f64x2_eq(len2, zero));
-    let dvxy0 = f64x2_sub(load(p.v.add(a0)), load(p.v.add(b0)));
-    let dvxy1 = f64x2_sub(load(p.v.add(a1)), load(p.v.add(b1)));
-    let dvz = f64x2(*p.v.add(a0 + 2) - *p.v.add(b0 + 2), *p.v.add(a1 + 2) - *p.v.add(b1 + 2));
-    let (dvx, dvy) = (i64x2_shuffle::<0, 2>(dvxy0, dvxy1), i64x2_shuffle::<1, 3>(dvxy0, dvxy1));
+    let (dvx, dvy, dvz) = separation(p.v, shared, a0, b0, a1, b1);
     let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
     // The constants: a `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read as
     // (indices, L) and (ks, kd) pairs.
@@ -168,6 +163,36 @@ unsafe fn pair<const MEASURE: bool>(
     // Back to springs, scattered in spring order.
     scatter(p, s0, i64x2_shuffle::<0, 2>(fx, fy), f64x2_extract_lane::<0>(fz), run);
     scatter(p, s1, i64x2_shuffle::<1, 3>(fx, fy), f64x2_extract_lane::<1>(fz), run);
+}
+
+/// `q_a − q_b` of two springs in lanes (x, y, z), for `q` positions or velocities (flat, particle
+/// `i` at `[3i..3i + 3]`; `a0`… are those offsets). When both springs start at the same particle
+/// its coordinates are loaded once and splatted: the same subtractions, so the same bits.
+///
+/// # Safety
+/// The offsets must be in range for `q`.
+#[inline(always)]
+unsafe fn separation(
+    q: *const f64,
+    shared: bool,
+    a0: usize,
+    b0: usize,
+    a1: usize,
+    b1: usize,
+) -> (v128, v128, v128) {
+    let load = |i: usize| v128_load(q.add(i) as *const v128);
+    if shared {
+        let (a, b0xy, b1xy) = (load(a0), load(b0), load(b1));
+        let dx = f64x2_sub(i64x2_shuffle::<0, 0>(a, a), i64x2_shuffle::<0, 2>(b0xy, b1xy));
+        let dy = f64x2_sub(i64x2_shuffle::<1, 1>(a, a), i64x2_shuffle::<1, 3>(b0xy, b1xy));
+        let dz = f64x2_sub(f64x2_splat(*q.add(a0 + 2)), f64x2(*q.add(b0 + 2), *q.add(b1 + 2)));
+        (dx, dy, dz)
+    } else {
+        let d0 = f64x2_sub(load(a0), load(b0));
+        let d1 = f64x2_sub(load(a1), load(b1));
+        let dz = f64x2(*q.add(a0 + 2) - *q.add(b0 + 2), *q.add(a1 + 2) - *q.add(b1 + 2));
+        (i64x2_shuffle::<0, 2>(d0, d1), i64x2_shuffle::<1, 3>(d0, d1), dz)
+    }
 }
 
 /// [`super::Scatter::add`] with the run sum in registers: `force` to `sp.b`, `−force` to `sp.a`.
