@@ -114,17 +114,21 @@ pub fn resolve_contacts(
     inv_mass: &[f64],
 ) -> (u32, f64) {
     let slop = CONTACT_SLOP * half.max_element();
+    let inside = half - DVec3::splat(slop);
     let e = env.restitution;
     let mut contacts = 0;
     let mut lost = 0.0;
     for i in 0..x.len() {
-        if inv_mass[i] == 0.0 {
+        // Most particles are clear of every wall: one test (the per-axis one below, on all
+        // three axes) skips them.
+        let ax = x[i].abs();
+        if inv_mass[i] == 0.0 || (ax.x < inside.x && ax.y < inside.y && ax.z < inside.z) {
             continue;
         }
         let before = v[i];
         for k in 0..3 {
             let side = x[i][k].signum();
-            if x[i][k].abs() < half[k] - slop {
+            if x[i][k].abs() < inside[k] {
                 continue;
             }
             // On or past the wall at side·half[k]: project, and bounce if moving outward.

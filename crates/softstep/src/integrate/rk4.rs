@@ -8,7 +8,7 @@
 //!   axis at h·λ ≈ −2.785 and the imaginary axis at h·ω = 2√2 ≈ 2.828.
 //! - Force evaluations per step: 4 (the caller's `f0` is k₁).
 
-use super::{axpy_into, IntegrateError, Integrator, Method, Ode, StepReport, Workspace};
+use super::{axpy_into, IntegrateError, Integrator, Method, Ode, SecondOrder, StepReport, Workspace};
 
 /// Classical RK4. Stateless.
 #[derive(Clone, Copy, Debug, Default)]
@@ -30,16 +30,53 @@ impl Integrator for Rk4 {
     ) -> Result<StepReport, IntegrateError> {
         let [tmp, k2, k3, k4] = ws.buffers::<4>(y.len());
         let k1 = f0;
-        axpy_into(tmp, y, 0.5 * h, k1);
-        sys.rhs(t + 0.5 * h, tmp, k2);
-        axpy_into(tmp, y, 0.5 * h, k2);
-        sys.rhs(t + 0.5 * h, tmp, k3);
-        axpy_into(tmp, y, h, k3);
-        sys.rhs(t + h, tmp, k4);
+        if let Some(second) = sys.second_order() {
+            stages_second_order(second, t, y, k1, h, tmp, [k2, k3, k4]);
+        } else {
+            stages(sys, t, y, k1, h, tmp, [k2, k3, k4]);
+        }
         let c = h / 6.0;
         for i in 0..y.len() {
             y[i] += c * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
         Ok(StepReport::fixed(h))
+    }
+}
+
+/// k₂, k₃, k₄ of any `y' = f(t, y)`.
+fn stages(sys: &mut dyn Ode, t: f64, y: &[f64], k1: &[f64], h: f64, tmp: &mut [f64], k: [&mut [f64]; 3]) {
+    let [k2, k3, k4] = k;
+    axpy_into(tmp, y, 0.5 * h, k1);
+    sys.rhs(t + 0.5 * h, tmp, k2);
+    axpy_into(tmp, y, 0.5 * h, k2);
+    sys.rhs(t + 0.5 * h, tmp, k3);
+    axpy_into(tmp, y, h, k3);
+    sys.rhs(t + h, tmp, k4);
+}
+
+/// The same stages for `x' = v, v' = a(t, x, v)` (y = [x, v]), without copying: a stage's
+/// velocity is its k's position part (`k_x = v_stage`), so it is written there directly and the
+/// accelerations are evaluated at (stage x, k_x). The same operations on the same values as
+/// [`stages`], so the same bits, with three fewer passes over the state.
+fn stages_second_order(
+    sys: &mut dyn SecondOrder,
+    t: f64,
+    y: &[f64],
+    k1: &[f64],
+    h: f64,
+    tmp: &mut [f64],
+    k: [&mut [f64]; 3],
+) {
+    let n = y.len() / 2;
+    let (x, v) = y.split_at(n);
+    let xt = &mut tmp[..n];
+    let mut prev = k1;
+    // Stage i+1 sits at t + c and starts from y + c kᵢ.
+    for (k, c) in k.into_iter().zip([0.5 * h, 0.5 * h, h]) {
+        let (kx, kv) = k.split_at_mut(n);
+        axpy_into(xt, x, c, &prev[..n]);
+        axpy_into(kx, v, c, &prev[n..]);
+        sys.accel(t + c, xt, kx, kv);
+        prev = k;
     }
 }
