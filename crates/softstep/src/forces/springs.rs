@@ -75,7 +75,7 @@ struct SpringPass<const MEASURE: bool> {
 /// so the vector loop keeps them in one register each and the scalar loop gives the same bits.
 #[derive(Default)]
 struct Lanes {
-    /// Σ ½ ks (|d| − L)², J.
+    /// Σ ks (|d| − L)², J (twice the spring energy).
     energy: [f64; 4],
     /// Σ kd ((dv·d)/|d|)², W.
     damping_power: [f64; 4],
@@ -115,7 +115,7 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
         if MEASURE {
             let m = &mut self.measure;
             let l = s % 4;
-            m.energy[l] += 0.5 * sp.stiffness * stretch * stretch;
+            m.energy[l] += sp.stiffness * stretch * stretch; // twice the energy: halved at the end
             m.damping_power[l] += sp.damping * rate * rate;
             // Compare by multiplication; divide only for a new maximum.
             if sp.rest_length > 0.0 && len > m.max_stretch[l] * sp.rest_length {
@@ -130,7 +130,8 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
         self.scatter.flush();
         if MEASURE {
             let m = &self.measure;
-            totals.spring_energy += (m.energy[0] + m.energy[1]) + (m.energy[2] + m.energy[3]);
+            // Halving is exact, so this is Σ ½ ks (|d| − L)² to the bit, one multiplication a spring cheaper.
+            totals.spring_energy += 0.5 * ((m.energy[0] + m.energy[1]) + (m.energy[2] + m.energy[3]));
             totals.damping_power +=
                 (m.damping_power[0] + m.damping_power[1]) + (m.damping_power[2] + m.damping_power[3]);
             // The largest lane; on a tie the first spring.

@@ -50,7 +50,6 @@ pub(super) fn spring_forces<const MEASURE: bool>(
     unsafe {
         let zero = _mm256_setzero_pd();
         let one = _mm256_set1_pd(1.0);
-        let half = _mm256_set1_pd(0.5);
         let mut run_a = pass.scatter.run_a;
         let mut run_xy = _mm_setzero_pd();
         let mut run_z = 0.0f64;
@@ -108,7 +107,7 @@ pub(super) fn spring_forces<const MEASURE: bool>(
             let m = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(ks, stretch), _mm256_mul_pd(kd, rate)), inv);
             let (fx, fy, fz) = (_mm256_mul_pd(dx, m), _mm256_mul_pd(dy, m), _mm256_mul_pd(dz, m));
             if MEASURE {
-                let e = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(half, ks), stretch), stretch);
+                let e = _mm256_mul_pd(_mm256_mul_pd(ks, stretch), stretch);
                 energy = _mm256_add_pd(energy, e);
                 damping = _mm256_add_pd(damping, _mm256_mul_pd(_mm256_mul_pd(kd, rate), rate));
                 let longer = _mm256_and_pd(

@@ -149,7 +149,7 @@ unsafe fn pair<const MEASURE: bool>(
     let m = f64x2_mul(f64x2_add(f64x2_mul(ks, stretch), f64x2_mul(kd, rate)), inv);
     let (fx, fy, fz) = (f64x2_mul(dx, m), f64x2_mul(dy, m), f64x2_mul(dz, m));
     if MEASURE {
-        let e = f64x2_mul(f64x2_mul(f64x2_mul(f64x2_splat(0.5), ks), stretch), stretch);
+        let e = f64x2_mul(f64x2_mul(ks, stretch), stretch);
         lanes.energy = V(f64x2_add(lanes.energy.0, e));
         lanes.damping = V(f64x2_add(lanes.damping.0, f64x2_mul(f64x2_mul(kd, rate), rate)));
         let longer = v128_and(f64x2_gt(rest, zero), f64x2_gt(len, f64x2_mul(lanes.max_stretch.0, rest)));
