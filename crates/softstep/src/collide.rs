@@ -4,7 +4,8 @@
 //! crossed one, the step is too long — go back and find the time of contact (the world
 //! re-integrates the same step from the same start, aiming each trial where the particles' velocities
 //! say the contact was and halving where they cannot tell), bounce there, and integrate the rest
-//! of the step. Particles already touching a wall (resting contact) are not searched for;
+//! of the step. Before integrating, the world also predicts contacts from the start state
+//! (constant acceleration) and ends the substep there, so most contacts need no search at all. Particles already touching a wall (resting contact) are not searched for;
 //! they, and anything left after the bounded search, are projected back onto the plane and
 //! bounced at the end of the step, so no particle ever ends a step outside the box.
 //!
@@ -100,6 +101,48 @@ pub fn contact_backoff(
         }
     }
     back.is_finite().then_some(back)
+}
+
+/// The earliest time in `(0, horizon)` at which a free particle, moving with constant
+/// acceleration `a` from `(x, v)`, would be `target` deep past a wall, s; `None` if none would.
+/// The world ends a substep there instead of integrating past the contact and searching back:
+/// under gravity alone the prediction is exact, so the substep lands within the tolerance.
+#[allow(clippy::too_many_arguments)]
+pub fn predicted_contact(
+    half: DVec3,
+    target: f64,
+    x: &[DVec3],
+    v: &[DVec3],
+    a: &[DVec3],
+    free: &[bool],
+    horizon: f64,
+) -> Option<f64> {
+    let mut first = horizon;
+    for (((xi, vi), ai), _) in x.iter().zip(v).zip(a).zip(free).filter(|(_, &f)| f) {
+        // Within reach at all before `first`? (a bound on the travel, before the quadratic)
+        let reach = vi.abs() * first + 0.5 * ai.abs() * (first * first);
+        for k in 0..3 {
+            let out = xi[k].signum();
+            let gap = half[k] + target - xi[k].abs(); // distance to the target depth, > 0
+            if reach[k] < gap {
+                continue;
+            }
+            // gap = u t + ½ α t², u and α outward: the smallest positive root.
+            let (u, alpha) = (vi[k] * out, ai[k] * out);
+            let disc = u * u + 2.0 * alpha * gap;
+            if disc < 0.0 {
+                continue;
+            }
+            let root = u + disc.sqrt();
+            if root > 0.0 {
+                let t = 2.0 * gap / root;
+                if t > 0.0 && t < first {
+                    first = t;
+                }
+            }
+        }
+    }
+    (first < horizon).then_some(first)
 }
 
 /// Bounces every movable particle that touches or crossed a wall while moving into it, and

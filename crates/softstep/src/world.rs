@@ -284,12 +284,15 @@ impl World {
         let mut left = h;
         let mut events = 0;
         loop {
-            let report = self.integrate(left);
+            let cut = if events < MAX_CONTACT_EVENTS { self.predicted_contact(left) } else { None };
+            let report = self.integrate(cut.unwrap_or(left));
             let (taken, bounced) = self.resolve_collisions(report.h, events == MAX_CONTACT_EVENTS);
             self.state.t += taken;
             left -= taken;
-            if bounced {
+            if bounced || cut.is_some() {
                 events += 1;
+            }
+            if bounced {
                 self.integrator.restart();
             }
             // Adaptive methods progress by at least min(h_min, left) a substep, fixed-step ones
@@ -358,6 +361,18 @@ impl World {
         self.stats.accepted_steps += 1;
         self.stats.solver_iterations += report.solver_iterations as u64;
         report
+    }
+
+    /// Where a free particle will meet a wall within `left`, on a constant-acceleration model from
+    /// the snapshot (`f0`): the integrate stage stops there, so a contact costs no integration past
+    /// it and no search back. `None` without walls or when no particle gets there.
+    fn predicted_contact(&self, left: f64) -> Option<f64> {
+        let half = collide::half_extent(&self.model.env)?;
+        let tolerance = CONTACT_TOLERANCE * half.max_element();
+        let n = self.model.len();
+        let a: &[DVec3] = bytemuck::cast_slice(&self.scratch.f0[3 * n..]);
+        let (x, v) = (self.state.x(), self.state.v());
+        collide::predicted_contact(half, 0.5 * tolerance, x, v, a, &self.scratch.free, left)
     }
 
     /// Stage 3: walls. If a free particle crossed one during the last `h`, search the time of

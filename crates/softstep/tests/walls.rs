@@ -78,12 +78,12 @@ fn a_resting_brick_stays_on_the_floor_without_sinking_or_sticking() {
 }
 
 #[test]
-fn a_time_of_contact_is_found_in_one_trial_aimed_along_the_velocity() {
+fn a_falling_particle_meets_the_floor_without_a_search() {
     // A particle falls onto the floor at about 7.7 m/s with a 10 ms step: it would cross up to
-    // 77 mm in a step, 270 times the contact tolerance (1e-4 of the 2 m half-box), which halving
-    // needs 8 trials to resolve. Aimed along the velocity, one trial lands within the tolerance:
-    // the step that meets the floor costs its own 4 evaluations, 3 for the trial and 4 for the
-    // rest of the step after the bounce.
+    // 77 mm in a step, 385 times the contact tolerance (1e-4 of the 2 m half-box), which halving
+    // needs 9 trials to resolve. Under gravity alone the constant-acceleration prediction is
+    // exact, so the step stops at the contact itself: the step that meets the floor costs its 4
+    // evaluations to the contact and 4 for the rest of the step after the bounce, no search.
     let mut s = common::scene("drag");
     s.environment.drag = 0.0;
     s.environment.gravity = [0.0, -9.81, 0.0];
@@ -97,7 +97,7 @@ fn a_time_of_contact_is_found_in_one_trial_aimed_along_the_velocity() {
         let v_before = w.state().v()[0].y;
         w.step(0.01).unwrap();
         if w.stats().contacts > contacts {
-            assert_eq!(w.stats().force_evaluations - evals, 11, "evaluations in the contact step");
+            assert_eq!(w.stats().force_evaluations - evals, 8, "evaluations in the contact step");
             // Elastic: the speed after the bounce is the speed at impact, up to the gravity
             // gained over the rest of the step and the tolerance's worth of fall.
             let v_after = w.state().v()[0].y;
