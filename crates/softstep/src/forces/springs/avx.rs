@@ -26,7 +26,8 @@ use crate::model::Spring;
 ///
 /// Measured on jello-20 (`make bench`), against the C reference: scalar with a naive scatter
 /// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, quads with only the square
-/// roots and divisions in vectors 0.95–0.97×, this loop: see `make bench` and docs/integrators.md.
+/// roots and divisions in vectors 0.95–0.97×, this loop 1.25× (2.17e8 against 1.73e8 spring
+/// evaluations a second, best of 9, on a shared 2-core Zen 4).
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],

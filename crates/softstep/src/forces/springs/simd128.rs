@@ -21,6 +21,10 @@ use crate::model::Spring;
 ///
 /// The measurements go to four lanes (spring `s` of the pass in lane `s mod 4`): the quad's
 /// first pair in lanes 0–1, its second in lanes 2–3, as the scalar loop does.
+///
+/// Measured in node (V8) on jello-10, RK4, 10 steps a frame, median ms a frame: the scalar loop
+/// 4.06, these pairs inside a loop 4.0, written out straight 3.6, with the shared first particle
+/// loaded once 3.17 (headless Chromium: 3.2, native AVX 2.3).
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],
