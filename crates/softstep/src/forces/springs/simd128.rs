@@ -39,13 +39,13 @@ pub(super) fn spring_forces<const MEASURE: bool>(
         Ptrs { x: x.as_ptr() as *const f64, v: v.as_ptr() as *const f64, f: pass.scatter.f as *mut f64 };
     let mut quads = springs.chunks_exact(4);
     let mut run = Run { a: pass.scatter.run_a, xy: f64x2_splat(0.0), z: 0.0 };
-    let mut lanes = [PairLanes::new(0.0), PairLanes::new(2.0)];
-    for q in quads.by_ref() {
+    let mut lanes = [PairLanes::new(), PairLanes::new()];
+    for (i, q) in quads.by_ref().enumerate() {
         // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`,
         // `v` and `f` have `model.len()` entries (asserted by `accelerations`).
         unsafe {
-            pair::<MEASURE>(&ptrs, &q[0], &q[1], &mut run, &mut lanes[0]);
-            pair::<MEASURE>(&ptrs, &q[2], &q[3], &mut run, &mut lanes[1]);
+            pair::<MEASURE>(&ptrs, &q[0], &q[1], 4 * i, &mut run, &mut lanes[0]);
+            pair::<MEASURE>(&ptrs, &q[2], &q[3], 4 * i + 2, &mut run, &mut lanes[1]);
         }
     }
     // Hand the registers back to the scalar pass for the last springs.
@@ -90,9 +90,9 @@ struct PairLanes {
     energy: V,
     damping: V,
     max_stretch: V,
+    /// Pass indices of the lanes' worst springs (as f64, exact below 2⁵³): touched only for a
+    /// new maximum, so nothing else about the pair's position stays live in the loop.
     max_spring: V,
-    /// The pass index of the pair's springs in the current quad.
-    index: V,
 }
 
 #[derive(Clone, Copy)]
@@ -105,19 +105,14 @@ impl V {
 }
 
 impl PairLanes {
-    fn new(first: f64) -> Self {
+    fn new() -> Self {
         let zero = V(f64x2_splat(0.0));
-        PairLanes {
-            energy: zero,
-            damping: zero,
-            max_stretch: zero,
-            max_spring: zero,
-            index: V(f64x2(first, first + 1.0)),
-        }
+        PairLanes { energy: zero, damping: zero, max_stretch: zero, max_spring: zero }
     }
 }
 
-/// Springs `s0` and `s1`: the force law in two lanes, the scatter and the measurement.
+/// Springs `s0` and `s1` (pass indices `s` and `s + 1`): the force law in two lanes, the scatter
+/// and the measurement.
 ///
 /// # Safety
 /// The springs' ends must be in range for the arrays behind `p`.
@@ -126,6 +121,7 @@ unsafe fn pair<const MEASURE: bool>(
     p: &Ptrs,
     s0: &Spring,
     s1: &Spring,
+    s: usize,
     run: &mut Run,
     lanes: &mut PairLanes,
 ) {
@@ -160,9 +156,9 @@ unsafe fn pair<const MEASURE: bool>(
         // Divide only for a new maximum (rare once the pass is under way: the divider is busy).
         if v128_any_true(longer) {
             lanes.max_stretch = V(v128_bitselect(f64x2_div(len, rest), lanes.max_stretch.0, longer));
-            lanes.max_spring = V(v128_bitselect(lanes.index.0, lanes.max_spring.0, longer));
+            let index = f64x2(s as f64, (s + 1) as f64);
+            lanes.max_spring = V(v128_bitselect(index, lanes.max_spring.0, longer));
         }
-        lanes.index = V(f64x2_add(lanes.index.0, f64x2_splat(4.0)));
     }
     // Back to springs, scattered in spring order.
     scatter(p, s0, i64x2_shuffle::<0, 2>(fx, fy), f64x2_extract_lane::<0>(fz), run);
