@@ -1,5 +1,7 @@
 //! The AVX spring loop: four springs at a time in registers.
 
+use std::arch::x86_64::*;
+
 use glam::DVec3;
 
 use super::{ForceTotals, SpringPass};
@@ -10,8 +12,9 @@ use crate::model::Spring;
 ///
 /// Springs go four at a time, all their arithmetic in AVX registers:
 /// - each spring's separation `d = x_a − x_b` and `dv = v_a − v_b` is taken as an (x, y) pair and
-///   a z, and the four pairs are transposed into lanes `dx, dy, dz` (six shuffles per quad); the
-///   spring constants come from one 4×4 transpose of the four 32-byte `Spring`s;
+///   a z, and the four pairs are transposed into lanes `dx, dy, dz` (six shuffles per quad); when
+///   the four share their first particle (the usual case) its coordinates are loaded once and
+///   broadcast; the spring constants come from one 4×4 transpose of the four 32-byte `Spring`s;
 /// - the force law runs once for four springs: one `sqrt`, one division (the divider's throughput
 ///   bounds a scalar loop; IEEE 754 rounds both exactly, so lanes give the scalar bits), and no
 ///   fused multiply–adds (they would round differently from wasm);
@@ -37,7 +40,6 @@ pub(super) fn spring_forces<const MEASURE: bool>(
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    use std::arch::x86_64::*;
     let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
     let xp = x.as_ptr() as *const f64;
     let vp = v.as_ptr() as *const f64;
@@ -62,27 +64,12 @@ pub(super) fn spring_forces<const MEASURE: bool>(
         let four = _mm256_set1_pd(4.0);
         for q in quads.by_ref() {
             let ends = [(q[0].a, q[0].b), (q[1].a, q[1].b), (q[2].a, q[2].b), (q[3].a, q[3].b)];
-            // Separations, spring by spring: an (x, y) pair and a z.
-            let mut dxy = [_mm_setzero_pd(); 4];
-            let mut dvxy = [_mm_setzero_pd(); 4];
-            let mut dz = [0.0; 4];
-            let mut dvz = [0.0; 4];
-            for k in 0..4 {
-                let (a, b) = (3 * ends[k].0 as usize, 3 * ends[k].1 as usize);
-                dxy[k] = _mm_sub_pd(_mm_loadu_pd(xp.add(a)), _mm_loadu_pd(xp.add(b)));
-                dvxy[k] = _mm_sub_pd(_mm_loadu_pd(vp.add(a)), _mm_loadu_pd(vp.add(b)));
-                dz[k] = *xp.add(a + 2) - *xp.add(b + 2);
-                dvz[k] = *vp.add(a + 2) - *vp.add(b + 2);
-            }
-            // Into lanes: [x0 y0 | x2 y2] and [x1 y1 | x3 y3] unpack to [x0 x1 | x2 x3], [y0 y1 | y2 y3].
-            let lo = _mm256_set_m128d(dxy[2], dxy[0]);
-            let hi = _mm256_set_m128d(dxy[3], dxy[1]);
-            let (dx, dy) = (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi));
-            let dz = _mm256_set_pd(dz[3], dz[2], dz[1], dz[0]);
-            let lo = _mm256_set_m128d(dvxy[2], dvxy[0]);
-            let hi = _mm256_set_m128d(dvxy[3], dvxy[1]);
-            let (dvx, dvy) = (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi));
-            let dvz = _mm256_set_pd(dvz[3], dvz[2], dvz[1], dvz[0]);
+            // Separations in lanes. Usually the four springs share their first particle (a
+            // particle's springs come together): its coordinates are loaded once and broadcast.
+            let shared = ends[0].0 == ends[3].0 && ends[1].0 == ends[0].0 && ends[2].0 == ends[0].0;
+            let offsets = ends.map(|(a, b)| (3 * a as usize, 3 * b as usize));
+            let (dx, dy, dz) = separation(xp, shared, &offsets);
+            let (dvx, dvy, dvz) = separation(vp, shared, &offsets);
             // The constants: rows [ends, L, ks, kd] of the four springs, transposed.
             let base = q.as_ptr() as *const f64;
             let (s0, s1) = (_mm256_loadu_pd(base), _mm256_loadu_pd(base.add(4)));
@@ -172,4 +159,42 @@ pub(super) fn spring_forces<const MEASURE: bool>(
         unsafe { pass.add(base + r, sp, x, v) };
     }
     pass.finish(totals);
+}
+
+/// `q_a − q_b` of four springs in lanes (x, y, z), for `q` positions or velocities (flat,
+/// particle `i` at `[3i..3i + 3]`; `offsets` are the springs' `(3a, 3b)`). Each spring is taken
+/// as an (x, y) pair and a z, and the pairs are transposed: `[x0 y0 | x2 y2]` and
+/// `[x1 y1 | x3 y3]` unpack to `[x0 x1 | x2 x3]` and `[y0 y1 | y2 y3]`. When all four start at
+/// the same particle its coordinates are loaded once and broadcast: the same subtractions, so the
+/// same bits.
+///
+/// # Safety
+/// AVX must be enabled and the offsets in range for `q`.
+#[inline(always)]
+unsafe fn separation(
+    q: *const f64,
+    shared: bool,
+    offsets: &[(usize, usize); 4],
+) -> (__m256d, __m256d, __m256d) {
+    let pair = |i: usize| _mm_loadu_pd(q.add(i));
+    let lanes = |p: [__m128d; 4]| {
+        let lo = _mm256_set_m128d(p[2], p[0]);
+        let hi = _mm256_set_m128d(p[3], p[1]);
+        (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi))
+    };
+    let z = |k: usize| *q.add(offsets[k].1 + 2);
+    if shared {
+        let a = offsets[0].0;
+        let (bx, by) = lanes(offsets.map(|(_, b)| pair(b)));
+        let bz = _mm256_set_pd(z(3), z(2), z(1), z(0));
+        (
+            _mm256_sub_pd(_mm256_set1_pd(*q.add(a)), bx),
+            _mm256_sub_pd(_mm256_set1_pd(*q.add(a + 1)), by),
+            _mm256_sub_pd(_mm256_set1_pd(*q.add(a + 2)), bz),
+        )
+    } else {
+        let (dx, dy) = lanes(offsets.map(|(a, b)| _mm_sub_pd(pair(a), pair(b))));
+        let dz = |k: usize| *q.add(offsets[k].0 + 2) - z(k);
+        (dx, dy, _mm256_set_pd(dz(3), dz(2), dz(1), dz(0)))
+    }
 }
