@@ -35,17 +35,23 @@ proptest! {
     }
 }
 
-#[test]
-fn a_bounce_reverses_the_normal_velocity_scaled_by_restitution() {
-    // One free particle dropped straight down, no drag: it must come back up to e² of its height.
+/// One particle at rest 3 m above the floor (y = −2) of a 4 m box, gravity 9.81 m/s², no drag,
+/// under RK4.
+fn dropped_particle(restitution: f64) -> softstep::World {
     let mut s = common::scene("drag");
     s.environment.drag = 0.0;
     s.environment.gravity = [0.0, -9.81, 0.0];
-    s.environment.restitution = 0.5;
+    s.environment.restitution = restitution;
     s.environment.world_box = Some([4.0, 4.0, 4.0]);
     s.particles[0].velocity = [0.0; 3];
-    s.particles[0].position = [0.0, 1.0, 0.0]; // 3 m above the floor at y = −2
-    let mut w = common::world(&s, Method::Rk4);
+    s.particles[0].position = [0.0, 1.0, 0.0];
+    common::world(&s, Method::Rk4)
+}
+
+#[test]
+fn a_bounce_reverses_the_normal_velocity_scaled_by_restitution() {
+    // One free particle dropped straight down, no drag: it must come back up to e² of its height.
+    let mut w = dropped_particle(0.5);
     let mut peak_after = f64::NEG_INFINITY;
     let mut bounced = false;
     for _ in 0..3000 {
@@ -84,14 +90,7 @@ fn a_falling_particle_meets_the_floor_without_a_search() {
     // needs 9 trials to resolve. Under gravity alone the constant-acceleration prediction is
     // exact, so the step stops at the contact itself: the step that meets the floor costs its 4
     // evaluations to the contact and 4 for the rest of the step after the bounce, no search.
-    let mut s = common::scene("drag");
-    s.environment.drag = 0.0;
-    s.environment.gravity = [0.0, -9.81, 0.0];
-    s.environment.restitution = 1.0;
-    s.environment.world_box = Some([4.0, 4.0, 4.0]);
-    s.particles[0].velocity = [0.0; 3];
-    s.particles[0].position = [0.0, 1.0, 0.0]; // 3 m above the floor at y = −2
-    let mut w = common::world(&s, Method::Rk4);
+    let mut w = dropped_particle(1.0);
     for _ in 0..200 {
         let (evals, contacts) = (w.stats().force_evaluations, w.stats().contacts);
         let v_before = w.state().v()[0].y;
