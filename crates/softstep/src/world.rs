@@ -296,7 +296,8 @@ impl World {
                 self.integrator.restart();
             }
             // Adaptive methods progress by at least min(h_min, left) a substep, fixed-step ones
-            // cover `left` unless a contact cuts it (at most MAX_CONTACT_EVENTS times): bounded.
+            // cover `left` unless a contact or a predicted contact cuts it (together at most
+            // MAX_CONTACT_EVENTS times): bounded.
             if left <= h * 1e-12 || !self.state.is_finite() {
                 break;
             }
