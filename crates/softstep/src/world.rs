@@ -24,7 +24,7 @@ use crate::state::State;
 
 /// How many contact events one step may split into before the rest is resolved by projection.
 pub const MAX_CONTACT_EVENTS: usize = 4;
-/// Binary-search iterations to locate one time of contact, at most (resolves it to h / 2¹⁶).
+/// Trials to locate one time of contact, at most (aimed ones, or halvings: h / 2¹⁶ at worst).
 pub const CONTACT_BISECTIONS: usize = 16;
 /// The contact tolerance, as a fraction of the box's largest half-size (0.75 mm in the classic
 /// 15 m box). A particle that starts a step within it of a wall is touching the wall, and one found
