@@ -20,7 +20,10 @@ after(async () => {
   await server?.close();
 });
 
-/** Counts pixels of the WebGL canvas that differ from the background, and near-white ones. */
+/**
+ * Counts pixels of the WebGL canvas: those that differ from the background, near-white ones, and
+ * strongly red and blue ones (the strain colours).
+ */
 async function canvasPixels(page) {
   return page.evaluate(() => {
     const src = document.getElementById('view');
@@ -32,12 +35,16 @@ async function canvasPixels(page) {
     const d = ctx.getImageData(0, 0, c.width, c.height).data;
     let drawn = 0;
     let bright = 0;
+    let red = 0;
+    let blue = 0;
     for (let i = 0; i < d.length; i += 4) {
       const diff = Math.abs(d[i] - 0x14) + Math.abs(d[i + 1] - 0x16) + Math.abs(d[i + 2] - 0x1a);
       if (diff > 24) drawn++;
       if (d[i] > 200 && d[i + 1] > 200 && d[i + 2] > 200) bright++;
+      if (d[i] > 200 && d[i + 1] < 110 && d[i + 2] < 110) red++;
+      if (d[i + 2] > 200 && d[i] < 110 && d[i + 1] < 160) blue++;
     }
-    return { drawn, bright, total: d.length / 4 };
+    return { drawn, bright, red, blue, total: d.length / 4 };
   });
 }
 
@@ -115,22 +122,7 @@ test('springs are coloured by strain: red in tension, blue in compression', asyn
   await page.setInputFiles('#file', { name: 'strain.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(scene)) });
   await page.waitForFunction(() => window.softstep.app.sim.name === 'strain');
   await page.waitForTimeout(300);
-  const counts = await page.evaluate(() => {
-    const src = document.getElementById('view');
-    const c = document.createElement('canvas');
-    c.width = src.width;
-    c.height = src.height;
-    const ctx = c.getContext('2d');
-    ctx.drawImage(src, 0, 0);
-    const d = ctx.getImageData(0, 0, c.width, c.height).data;
-    let red = 0;
-    let blue = 0;
-    for (let i = 0; i < d.length; i += 4) {
-      if (d[i] > 200 && d[i + 1] < 110 && d[i + 2] < 110) red++;
-      if (d[i + 2] > 200 && d[i] < 110 && d[i + 1] < 160) blue++;
-    }
-    return { red, blue };
-  });
+  const counts = await canvasPixels(page);
   await screenshot(page, 'strain-colours');
   assert.ok(counts.red > 30, `the stretched spring is red (${counts.red} px)`);
   assert.ok(counts.blue > 30, `the compressed spring is blue (${counts.blue} px)`);

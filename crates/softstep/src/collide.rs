@@ -91,12 +91,8 @@ pub fn contact_backoff(
                 let out = xi[k].signum();
                 let u = vi[k] * out;
                 let alpha = (vi[k] - v0[k]) * out / elapsed;
-                let disc = u * u - 2.0 * alpha * excess;
-                let root = u + disc.max(0.0).sqrt();
-                if u.is_nan() || disc < 0.0 || root <= 0.0 {
-                    return None;
-                }
-                back = back.max(2.0 * excess / root);
+                // Backwards in time the outward speed is u and the acceleration −α.
+                back = back.max(time_to_travel(excess, u, -alpha)?);
             }
         }
     }
@@ -127,15 +123,7 @@ pub fn predicted_contact(
             if reach[k] < gap {
                 continue;
             }
-            // gap = u t + ½ α t², u and α outward: the smallest positive root.
-            let (u, alpha) = (vi[k] * out, ai[k] * out);
-            let disc = u * u + 2.0 * alpha * gap;
-            if disc < 0.0 {
-                continue;
-            }
-            let root = u + disc.sqrt();
-            if root > 0.0 {
-                let t = 2.0 * gap / root;
+            if let Some(t) = time_to_travel(gap, vi[k] * out, ai[k] * out) {
                 if t > 0.0 && t < first {
                     first = t;
                 }
@@ -143,6 +131,19 @@ pub fn predicted_contact(
         }
     }
     (first < horizon).then_some(first)
+}
+
+/// The first time τ > 0 at which a point starting with speed `u` and constant acceleration
+/// `alpha` (both along the way to go) has travelled `distance` > 0: the smaller positive root of
+/// `u τ + ½ α τ² = distance`, written `2 distance / (u + √(u² + 2 α distance))` so it does not
+/// cancel. `None` when it never gets there (or a value is NaN).
+fn time_to_travel(distance: f64, u: f64, alpha: f64) -> Option<f64> {
+    let disc = u * u + 2.0 * alpha * distance;
+    if disc < 0.0 {
+        return None;
+    }
+    let root = u + disc.sqrt();
+    (root > 0.0).then(|| 2.0 * distance / root)
 }
 
 /// Bounces every movable particle that touches or crossed a wall while moving into it, and

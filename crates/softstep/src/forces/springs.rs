@@ -54,13 +54,8 @@ fn spring_forces_scalar<const MEASURE: bool>(
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
-    for (s, sp) in springs.iter().enumerate() {
-        // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`
-        // and `v` have `model.len()` entries (asserted by `accelerations`).
-        unsafe { pass.add(s, sp, x, v) };
-    }
-    pass.finish(totals);
+    let Some(pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
+    pass.finish_from(0, springs, x, v, totals);
 }
 
 /// One pass of the spring kernels: the scatter and (with `MEASURE`) the measurement lanes; the
@@ -123,6 +118,24 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
                 m.max_spring[l] = s;
             }
         }
+    }
+
+    /// Springs `start..` of the pass one at a time (all of them in the scalar loop, the last
+    /// fewer-than-four in the vector ones), then [`SpringPass::finish`].
+    fn finish_from(
+        mut self,
+        start: usize,
+        springs: &[Spring],
+        x: &[DVec3],
+        v: &[DVec3],
+        totals: &mut ForceTotals,
+    ) {
+        for (s, sp) in springs.iter().enumerate().skip(start) {
+            // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and
+            // `x` and `v` have `model.len()` entries (asserted by `accelerations`).
+            unsafe { self.add(s, sp, x, v) };
+        }
+        self.finish(totals);
     }
 
     /// Stores the last run's force and adds the measurements into `totals`.

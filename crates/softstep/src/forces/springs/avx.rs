@@ -29,8 +29,9 @@ use crate::model::Spring;
 ///
 /// Measured on jello-20 (`make bench`), against the C reference: scalar with a naive scatter
 /// 0.77×, run sums 0.83×, 8-lane arrays with software pipelining 0.88×, quads with only the square
-/// roots and divisions in vectors 0.95–0.97×, this loop 1.25× (2.17e8 against 1.73e8 spring
-/// evaluations a second, best of 9, on a shared 2-core Zen 4).
+/// roots and divisions in vectors 0.95–0.97×, this loop 1.25×, and 1.375× with the shared first
+/// particle broadcast (2.39e8 against 1.74e8 spring evaluations a second, best of 9, on a shared
+/// 2-core Zen 4).
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],
@@ -153,12 +154,8 @@ pub(super) fn spring_forces<const MEASURE: bool>(
             m.max_spring = spring.map(|s| s as usize);
         }
     }
-    let base = springs.len() - quads.remainder().len();
-    for (r, sp) in quads.remainder().iter().enumerate() {
-        // SAFETY: as above.
-        unsafe { pass.add(base + r, sp, x, v) };
-    }
-    pass.finish(totals);
+    let done = springs.len() - quads.remainder().len();
+    pass.finish_from(done, springs, x, v, totals);
 }
 
 /// `q_a − q_b` of four springs in lanes (x, y, z), for `q` positions or velocities (flat,

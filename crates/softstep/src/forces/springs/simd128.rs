@@ -63,12 +63,8 @@ pub(super) fn spring_forces<const MEASURE: bool>(
             m.max_spring[2 * h + 1] = s1 as usize;
         }
     }
-    let base = springs.len() - quads.remainder().len();
-    for (r, sp) in quads.remainder().iter().enumerate() {
-        // SAFETY: as above.
-        unsafe { pass.add(base + r, sp, x, v) };
-    }
-    pass.finish(totals);
+    let done = springs.len() - quads.remainder().len();
+    pass.finish_from(done, springs, x, v, totals);
 }
 
 /// Positions, velocities and forces as flat f64 arrays: particle `i` at `[3i..3i + 3]`.
