@@ -13,7 +13,7 @@
 //!
 //! Drag `−drag v` gives `∂F/∂v = −drag I`; the mouse spring `ks_m (target − x)` gives
 //! `∂F/∂x = −ks_m I` on its particles; gravity and the user force are constant. A spring whose
-//! ends coincide contributes nothing (as in the force kernel).
+//! ends coincide (closer than `COINCIDENT_LEN2`) contributes nothing, as in the force kernel.
 //!
 //! [`JacobianMode::Definite`] clamps `1 − L/l` at 0 (a compressed spring's transverse stiffness is
 //! dropped: Choi & Ko, "Stable but responsive cloth", SIGGRAPH 2002), which makes `−∂F/∂x`
@@ -21,7 +21,7 @@
 
 use glam::DVec3;
 
-use crate::forces::ExternalForces;
+use crate::forces::{ExternalForces, COINCIDENT_LEN2};
 use crate::integrate::JacobianMode;
 use crate::model::Model;
 
@@ -56,7 +56,7 @@ pub fn apply(
         let (ia, ib) = (sp.a as usize, sp.b as usize);
         let d = x[ia] - x[ib];
         let len2 = d.length_squared();
-        if len2 == 0.0 {
+        if len2 < COINCIDENT_LEN2 {
             continue;
         }
         let len = len2.sqrt();
@@ -113,7 +113,7 @@ pub fn diagonal(
         let (ia, ib) = (sp.a as usize, sp.b as usize);
         let d = x[ia] - x[ib];
         let len2 = d.length_squared();
-        if len2 == 0.0 {
+        if len2 < COINCIDENT_LEN2 {
             continue;
         }
         let len = len2.sqrt();
@@ -163,7 +163,7 @@ pub fn prepare(
         c[1] = f64::from_bits(sp.b as u64);
         let d = x[sp.a as usize] - x[sp.b as usize];
         let len2 = d.length_squared();
-        if len2 == 0.0 {
+        if len2 < COINCIDENT_LEN2 {
             c[2..].fill(0.0);
             continue;
         }

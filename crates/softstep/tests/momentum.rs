@@ -79,12 +79,23 @@ fn pinned_particle_never_moves() {
 
 #[test]
 fn a_spring_whose_ends_coincide_exerts_no_force_and_no_nan() {
-    let mut scene = common::scene("pendulum");
-    scene.particles[1].position = scene.particles[0].position; // both ends at the pivot
-    scene.springs[0].rest_length = Some(1.0);
-    scene.environment.gravity = [0.0; 3];
-    let mut w = common::world(&scene, Method::Rk4);
-    w.step(1e-3).expect("no explosion, no NaN");
-    assert!(w.state().is_finite());
-    assert_eq!(w.state().v()[1], DVec3::ZERO, "no direction, so no force");
+    // Exactly together, and closer than 1.5e-154 m (where 1/|d|² would overflow): no direction,
+    // no force. At 1e-100 m the compressed spring still pushes its ends apart along x.
+    for (gap, pushes) in [(0.0, false), (1e-160, false), (1e-100, true)] {
+        let mut scene = common::scene("pendulum");
+        let mut end = scene.particles[0].position; // both ends at the pivot
+        end[0] += gap;
+        scene.particles[1].position = end;
+        scene.springs[0].rest_length = Some(1.0);
+        scene.environment.gravity = [0.0; 3];
+        let mut w = common::world(&scene, Method::Rk4);
+        w.step(1e-3).expect("no explosion, no NaN");
+        assert!(w.state().is_finite(), "gap {gap}");
+        let v = w.state().v()[1];
+        if pushes {
+            assert!(v.x > 0.0 && v.y == 0.0 && v.z == 0.0, "gap {gap}: {v}");
+        } else {
+            assert_eq!(v, DVec3::ZERO, "gap {gap}: no direction, so no force");
+        }
+    }
 }

@@ -16,6 +16,7 @@ mod springs;
 
 pub use parallel::ParallelForces;
 use springs::serial_spring_forces;
+pub(crate) use springs::COINCIDENT_LEN2;
 
 /// The mouse spring: pulls selected particles toward a target point.
 #[derive(Clone, Debug, PartialEq)]

@@ -13,6 +13,10 @@ mod avx;
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 mod simd128;
 
+/// Squared separation, m², below which a spring's ends count as coincident and it exerts no
+/// force: the smallest normal f64 (ends closer than 1.5e-154 m), so `1/|d|²` stays finite.
+pub(crate) const COINCIDENT_LEN2: f64 = f64::MIN_POSITIVE;
+
 /// The spring pass on the calling thread: four at a time with AVX or wasm SIMD, one at a time
 /// elsewhere.
 #[inline(always)]
@@ -102,7 +106,10 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
         let dv = *v.get_unchecked(a) - *v.get_unchecked(b);
         let len2 = d.length_squared();
         let len = len2.sqrt();
-        let inv_len = if len2 == 0.0 { 0.0 } else { 1.0 / len };
+        // 1/|d| as |d| · (1/|d|²): the division starts with the square root instead of after
+        // it (both are long-latency; the spring pass waits on them). Ends closer than
+        // `COINCIDENT_LEN2` give no force, as exactly coincident ones must (no direction).
+        let inv_len = if len2 < COINCIDENT_LEN2 { 0.0 } else { len * (1.0 / len2) };
         let stretch = len - sp.rest_length;
         let rate = dv.dot(d) * inv_len; // d|d|/dt
         let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
@@ -239,6 +246,8 @@ mod kernel_tests {
             let x: Vec<DVec3> = (0..n).map(|i| DVec3::new(coords[3 * i], coords[3 * i + 1], coords[3 * i + 2])).collect();
             let mut x = x;
             if n > 3 { x[3] = x[2]; }
+            // And two closer than `COINCIDENT_LEN2` allows, where 1/|d|² would overflow.
+            if n > 5 { x[4] = DVec3::ZERO; x[5] = DVec3::new(1e-160, 0.0, 0.0); }
             let v: Vec<DVec3> = (0..n).map(|i| DVec3::new(coords[36 + 3 * i], coords[37 + 3 * i], coords[38 + 3 * i])).collect();
             let mut springs: Vec<Spring> = raw.iter().map(|&(a, db, rest, ks, kd, zero)| {
                 let a = a % n;

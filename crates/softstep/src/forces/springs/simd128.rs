@@ -4,7 +4,7 @@ use core::arch::wasm32::*;
 
 use glam::DVec3;
 
-use super::{ForceTotals, SpringPass};
+use super::{ForceTotals, SpringPass, COINCIDENT_LEN2};
 use crate::model::Spring;
 
 /// Adds every spring's force to `f`: the wasm counterpart of the AVX loop (`avx.rs`), with the
@@ -15,7 +15,8 @@ use crate::model::Spring;
 /// - the separations are taken as (x, y) pairs and a z, and shuffled into lanes `dx, dy, dz`;
 /// - the constants come from the two 32-byte `Spring`s as (ends, L) and (ks, kd) pairs;
 /// - one `f64x2.sqrt` and one `f64x2.div` serve two springs (IEEE 754 rounds them exactly, as
-///   the scalar instructions; wasm has no fused multiply–add, so nothing else rounds apart);
+///   the scalar instructions; wasm has no fused multiply–add, so nothing else rounds apart); the
+///   division is `1/|d|²`, beside the square root rather than after it, as in the scalar loop;
 /// - the forces are shuffled back into (x, y) pairs and scattered in spring order, the force on
 ///   the first particle summed in registers over its run ([`super::Scatter`]'s rule).
 ///
@@ -24,7 +25,9 @@ use crate::model::Spring;
 ///
 /// Measured in node (V8) on jello-10, RK4, 10 steps a frame, median ms a frame: the scalar loop
 /// 4.06, these pairs inside a loop 4.0, written out straight 3.6, with the shared first particle
-/// loaded once 3.17 (headless Chromium: 3.2, native AVX 2.3).
+/// loaded once 3.17 (headless Chromium: 3.2, native AVX 2.3), the division beside the square
+/// root 2.99 (Chromium 2.91, native 2.00). Without the square root and division at all (wrong
+/// physics, for the measurement only) it would be 2.55: they are the loop's largest cost.
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],
@@ -131,7 +134,8 @@ unsafe fn pair<const MEASURE: bool>(
     // The force law (the scalar loop's `SpringPass::add`, lane by lane).
     let len2 = f64x2_add(f64x2_add(f64x2_mul(dx, dx), f64x2_mul(dy, dy)), f64x2_mul(dz, dz));
     let len = f64x2_sqrt(len2);
-    let inv = v128_andnot(f64x2_div(f64x2_splat(1.0), len), f64x2_eq(len2, zero));
+    let coincident = f64x2_lt(len2, f64x2_splat(COINCIDENT_LEN2));
+    let inv = v128_andnot(f64x2_mul(len, f64x2_div(f64x2_splat(1.0), len2)), coincident);
     let (dvx, dvy, dvz) = separation(p.v, shared, a0, b0, a1, b1);
     let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
     // The constants: a `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read as
