@@ -106,18 +106,23 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
         let dv = *v.get_unchecked(a) - *v.get_unchecked(b);
         let len2 = d.length_squared();
         let len = len2.sqrt();
-        // 1/|d| as |d| · (1/|d|²): the division starts with the square root instead of after
-        // it (both are long-latency; the spring pass waits on them). Ends closer than
-        // `COINCIDENT_LEN2` give no force, as exactly coincident ones must (no direction).
-        let inv_len = if len2 < COINCIDENT_LEN2 { 0.0 } else { len * (1.0 / len2) };
+        // The division is 1/|d|², so it starts with the square root instead of after it (both
+        // are long-latency; the spring pass waits on them), and 1/|d| = |d| · 1/|d|². Ends
+        // closer than `COINCIDENT_LEN2` give no force, as exactly coincident ones must (no
+        // direction).
+        let inv_len2 = if len2 < COINCIDENT_LEN2 { 0.0 } else { 1.0 / len2 };
+        let inv_len = len * inv_len2;
         let stretch = len - sp.rest_length;
-        let rate = dv.dot(d) * inv_len; // d|d|/dt
-        let force = d * ((sp.stiffness * stretch + sp.damping * rate) * inv_len); // on b
+        let dot = dv.dot(d);
+        // On b: d/|d| · (ks (|d| − L) + kd (dv·d)/|d|), the damping term written
+        // kd (dv·d)/|d|² so it does not wait for the square root.
+        let force = d * (sp.stiffness * stretch * inv_len + sp.damping * dot * inv_len2);
         self.scatter.add(sp, force);
         if MEASURE {
             let m = &mut self.measure;
             let l = s % 4;
             m.energy[l] += sp.stiffness * stretch * stretch; // twice the energy: halved at the end
+            let rate = dot * inv_len; // d|d|/dt
             m.damping_power[l] += sp.damping * rate * rate;
             // Compare by multiplication; divide only for a new maximum.
             if sp.rest_length > 0.0 && len > m.max_stretch[l] * sp.rest_length {

@@ -18,7 +18,8 @@ use crate::model::Spring;
 /// - the force law runs once for four springs: one `sqrt`, one division (the divider's throughput
 ///   bounds a scalar loop; IEEE 754 rounds both exactly, so lanes give the scalar bits), and no
 ///   fused multiply–adds (they would round differently from wasm); the division is `1/|d|²`, so
-///   it runs beside the square root instead of waiting for it (`1/|d| = |d| · 1/|d|²`);
+///   it runs beside the square root instead of waiting for it (`1/|d| = |d| · 1/|d|²`), and the
+///   damping term `kd (dv·d)/|d|²` does not wait for the square root at all;
 /// - the forces are transposed back and scattered in spring order: `f_b` as an (x, y) pair and a
 ///   z, and the force on `a` summed in registers over the run of springs that share their first
 ///   particle (every preset, and the benchmark lattice, emits a particle's springs together) and
@@ -90,18 +91,22 @@ pub(super) fn spring_forces<const MEASURE: bool>(
             );
             let len = _mm256_sqrt_pd(len2);
             let coincident = _mm256_cmp_pd(len2, min_len2, _CMP_LT_OQ);
-            let inv = _mm256_andnot_pd(coincident, _mm256_mul_pd(len, _mm256_div_pd(one, len2)));
+            let inv2 = _mm256_andnot_pd(coincident, _mm256_div_pd(one, len2));
+            let inv = _mm256_mul_pd(len, inv2);
             let stretch = _mm256_sub_pd(len, rest);
             let dot = _mm256_add_pd(
                 _mm256_add_pd(_mm256_mul_pd(dvx, dx), _mm256_mul_pd(dvy, dy)),
                 _mm256_mul_pd(dvz, dz),
             );
-            let rate = _mm256_mul_pd(dot, inv);
-            let m = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(ks, stretch), _mm256_mul_pd(kd, rate)), inv);
+            let m = _mm256_add_pd(
+                _mm256_mul_pd(_mm256_mul_pd(ks, stretch), inv),
+                _mm256_mul_pd(_mm256_mul_pd(kd, dot), inv2),
+            );
             let (fx, fy, fz) = (_mm256_mul_pd(dx, m), _mm256_mul_pd(dy, m), _mm256_mul_pd(dz, m));
             if MEASURE {
                 let e = _mm256_mul_pd(_mm256_mul_pd(ks, stretch), stretch);
                 energy = _mm256_add_pd(energy, e);
+                let rate = _mm256_mul_pd(dot, inv);
                 damping = _mm256_add_pd(damping, _mm256_mul_pd(_mm256_mul_pd(kd, rate), rate));
                 let longer = _mm256_and_pd(
                     _mm256_cmp_pd(rest, zero, _CMP_GT_OQ),

@@ -26,7 +26,7 @@ use crate::model::Spring;
 /// Measured in node (V8) on jello-10, RK4, 10 steps a frame, median ms a frame: the scalar loop
 /// 4.06, these pairs inside a loop 4.0, written out straight 3.6, with the shared first particle
 /// loaded once 3.17 (headless Chromium: 3.2, native AVX 2.3), the division beside the square
-/// root 2.99 (Chromium 2.91, native 2.00). Without the square root and division at all (wrong
+/// root 2.99 (Chromium 2.91, native 2.00), the damping term over `|d|²` 2.95 (native 1.98). Without the square root and division at all (wrong
 /// physics, for the measurement only) it would be 2.55: they are the loop's largest cost.
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
@@ -135,7 +135,8 @@ unsafe fn pair<const MEASURE: bool>(
     let len2 = f64x2_add(f64x2_add(f64x2_mul(dx, dx), f64x2_mul(dy, dy)), f64x2_mul(dz, dz));
     let len = f64x2_sqrt(len2);
     let coincident = f64x2_lt(len2, f64x2_splat(COINCIDENT_LEN2));
-    let inv = v128_andnot(f64x2_mul(len, f64x2_div(f64x2_splat(1.0), len2)), coincident);
+    let inv2 = v128_andnot(f64x2_div(f64x2_splat(1.0), len2), coincident);
+    let inv = f64x2_mul(len, inv2);
     let (dvx, dvy, dvz) = separation(p.v, shared, a0, b0, a1, b1);
     let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
     // The constants: a `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read as
@@ -143,14 +144,14 @@ unsafe fn pair<const MEASURE: bool>(
     let (c0, c1) = (s0 as *const Spring as *const f64, s1 as *const Spring as *const f64);
     let rest = i64x2_shuffle::<1, 3>(load(c0), load(c1));
     let stretch = f64x2_sub(len, rest);
-    let rate = f64x2_mul(dot, inv);
     let (k0, k1) = (load(c0.add(2)), load(c1.add(2)));
     let (ks, kd) = (i64x2_shuffle::<0, 2>(k0, k1), i64x2_shuffle::<1, 3>(k0, k1));
-    let m = f64x2_mul(f64x2_add(f64x2_mul(ks, stretch), f64x2_mul(kd, rate)), inv);
+    let m = f64x2_add(f64x2_mul(f64x2_mul(ks, stretch), inv), f64x2_mul(f64x2_mul(kd, dot), inv2));
     let (fx, fy, fz) = (f64x2_mul(dx, m), f64x2_mul(dy, m), f64x2_mul(dz, m));
     if MEASURE {
         let e = f64x2_mul(f64x2_mul(ks, stretch), stretch);
         lanes.energy = V(f64x2_add(lanes.energy.0, e));
+        let rate = f64x2_mul(dot, inv);
         lanes.damping = V(f64x2_add(lanes.damping.0, f64x2_mul(f64x2_mul(kd, rate), rate)));
         let longer = v128_and(f64x2_gt(rest, zero), f64x2_gt(len, f64x2_mul(lanes.max_stretch.0, rest)));
         // Divide only for a new maximum (rare once the pass is under way: the divider is busy).
