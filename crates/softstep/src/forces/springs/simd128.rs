@@ -18,7 +18,10 @@ use crate::model::Spring;
 ///   the scalar instructions; wasm has no fused multiply–add, so nothing else rounds apart); the
 ///   division is `1/|d|²`, beside the square root rather than after it, as in the scalar loop;
 /// - the forces are shuffled back into (x, y) pairs and scattered in spring order, the force on
-///   the first particle summed in registers over its run ([`super::Scatter`]'s rule).
+///   the first particle summed in registers over its run ([`super::Scatter`]'s rule); a quad's
+///   two force laws come before its four scatters, which gives the processor independent work
+///   while the square roots and divisions are under way (3% in Chromium; node's older V8 is
+///   slower with it, so Chromium decides).
 ///
 /// The measurements go to four lanes (spring `s` of the pass in lane `s mod 4`): the quad's
 /// first pair in lanes 0–1, its second in lanes 2–3, as the scalar loop does.
@@ -26,8 +29,10 @@ use crate::model::Spring;
 /// Measured in node (V8) on jello-10, RK4, 10 steps a frame, median ms a frame: the scalar loop
 /// 4.06, these pairs inside a loop 4.0, written out straight 3.6, with the shared first particle
 /// loaded once 3.17 (headless Chromium: 3.2, native AVX 2.3), the division beside the square
-/// root 2.99 (Chromium 2.91, native 2.00), the damping term over `|d|²` 2.95 (native 1.98). Without the square root and division at all (wrong
-/// physics, for the measurement only) it would be 2.55: they are the loop's largest cost.
+/// root 2.99 (Chromium 2.91, native 2.00), the damping term over `|d|²` 2.95 (native 1.98).
+/// Without the square root and division at all (wrong physics, for the measurement only) it
+/// would be 2.55: they are the loop's largest cost. In headless Chromium (the target): 2.86
+/// before the quad's force laws came first, 2.77 after.
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],
@@ -47,8 +52,12 @@ pub(super) fn spring_forces<const MEASURE: bool>(
         // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and `x`,
         // `v` and `f` have `model.len()` entries (asserted by `accelerations`).
         unsafe {
-            pair::<MEASURE>(&ptrs, &q[0], &q[1], 4 * i, &mut run, &mut lanes[0]);
-            pair::<MEASURE>(&ptrs, &q[2], &q[3], 4 * i + 2, &mut run, &mut lanes[1]);
+            // Both pairs' force laws first, then the four scatters in spring order: more
+            // independent work between the long-latency square roots and divisions.
+            let f01 = pair::<MEASURE>(&ptrs, &q[0], &q[1], 4 * i, &mut lanes[0]);
+            let f23 = pair::<MEASURE>(&ptrs, &q[2], &q[3], 4 * i + 2, &mut lanes[1]);
+            scatter_pair(&ptrs, &q[0], &q[1], f01, &mut run);
+            scatter_pair(&ptrs, &q[2], &q[3], f23, &mut run);
         }
     }
     // Hand the registers back to the scalar pass for the last springs.
@@ -110,8 +119,8 @@ impl PairLanes {
     }
 }
 
-/// Springs `s0` and `s1` (pass indices `s` and `s + 1`): the force law in two lanes, the scatter
-/// and the measurement.
+/// Springs `s0` and `s1` (pass indices `s` and `s + 1`): the force law in two lanes and the
+/// measurement; returns the forces on `s0.b` and `s1.b` in lanes `fx, fy, fz`.
 ///
 /// # Safety
 /// The springs' ends must be in range for the arrays behind `p`.
@@ -121,9 +130,8 @@ unsafe fn pair<const MEASURE: bool>(
     s0: &Spring,
     s1: &Spring,
     s: usize,
-    run: &mut Run,
     lanes: &mut PairLanes,
-) {
+) -> [v128; 3] {
     let zero = f64x2_splat(0.0);
     let load = |q: *const f64| v128_load(q as *const v128);
     let (a0, b0) = (3 * s0.a as usize, 3 * s0.b as usize);
@@ -161,7 +169,16 @@ unsafe fn pair<const MEASURE: bool>(
             lanes.max_spring = V(v128_bitselect(index, lanes.max_spring.0, longer));
         }
     }
-    // Back to springs, scattered in spring order.
+    [fx, fy, fz]
+}
+
+/// The forces of a pair (lanes `fx, fy, fz` on `s0.b` and `s1.b`) back to springs, scattered in
+/// spring order.
+///
+/// # Safety
+/// The springs' ends must be in range for `p.f`.
+#[inline(always)]
+unsafe fn scatter_pair(p: &Ptrs, s0: &Spring, s1: &Spring, [fx, fy, fz]: [v128; 3], run: &mut Run) {
     scatter(p, s0, i64x2_shuffle::<0, 2>(fx, fy), f64x2_extract_lane::<0>(fz), run);
     scatter(p, s1, i64x2_shuffle::<1, 3>(fx, fy), f64x2_extract_lane::<1>(fz), run);
 }
