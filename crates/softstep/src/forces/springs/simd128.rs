@@ -32,7 +32,8 @@ use crate::model::Spring;
 /// root 2.99 (Chromium 2.91, native 2.00), the damping term over `|d|²` 2.95 (native 1.98).
 /// Without the square root and division at all (wrong physics, for the measurement only) it
 /// would be 2.55: they are the loop's largest cost. In headless Chromium (the target): 2.86
-/// before the quad's force laws came first, 2.77 after.
+/// before the quad's force laws came first, 2.77 after, 2.71 with the z offsets in the loads,
+/// 2.65 with no loop strength reduction (`.cargo/config.toml`).
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],
@@ -198,17 +199,20 @@ unsafe fn separation(
     a1: usize,
     b1: usize,
 ) -> (v128, v128, v128) {
-    let load = |i: usize| v128_load(q.add(i) as *const v128);
+    // Pointers to the particles first: the z loads then take their +16 as the load's `offset=`
+    // immediate (Chromium's V8 spends a register and an instruction on each address otherwise).
+    let (pa0, pb0, pa1, pb1) = (q.add(a0), q.add(b0), q.add(a1), q.add(b1));
+    let load = |p: *const f64| v128_load(p as *const v128);
     if shared {
-        let (a, b0xy, b1xy) = (load(a0), load(b0), load(b1));
+        let (a, b0xy, b1xy) = (load(pa0), load(pb0), load(pb1));
         let dx = f64x2_sub(i64x2_shuffle::<0, 0>(a, a), i64x2_shuffle::<0, 2>(b0xy, b1xy));
         let dy = f64x2_sub(i64x2_shuffle::<1, 1>(a, a), i64x2_shuffle::<1, 3>(b0xy, b1xy));
-        let dz = f64x2_sub(f64x2_splat(*q.add(a0 + 2)), f64x2(*q.add(b0 + 2), *q.add(b1 + 2)));
+        let dz = f64x2_sub(f64x2_splat(*pa0.add(2)), f64x2(*pb0.add(2), *pb1.add(2)));
         (dx, dy, dz)
     } else {
-        let d0 = f64x2_sub(load(a0), load(b0));
-        let d1 = f64x2_sub(load(a1), load(b1));
-        let dz = f64x2(*q.add(a0 + 2) - *q.add(b0 + 2), *q.add(a1 + 2) - *q.add(b1 + 2));
+        let d0 = f64x2_sub(load(pa0), load(pb0));
+        let d1 = f64x2_sub(load(pa1), load(pb1));
+        let dz = f64x2(*pa0.add(2) - *pb0.add(2), *pa1.add(2) - *pb1.add(2));
         (i64x2_shuffle::<0, 2>(d0, d1), i64x2_shuffle::<1, 3>(d0, d1), dz)
     }
 }
