@@ -1,7 +1,7 @@
 // The sandbox benchmark (run by scripts/bench-web.sh): jello-10 under RK4 at 10 steps of 1 ms per
 // frame. Prints (1) wasm vs native on the same work — the same frames of steps from the same start,
 // timed per frame; (2) the live page at 10 steps per frame: simulation ms per frame measured in
-// the page (the least disturbed of three 8-second windows, each the median of its last 300
+// the page (the least disturbed of five 8-second windows, each the median of its last 300
 // frames), and the frame rate headless Chromium reaches with its software renderer.
 import { execFileSync } from 'node:child_process';
 import { serve, launch, open, screenshot } from './harness.mjs';
@@ -13,9 +13,9 @@ const H = 0.001;
 const FRAMES = Number(process.argv[2] ?? 200);
 const LIVE_SECONDS = Number(process.argv[3] ?? 8);
 /** Native and wasm alternate this many times; each frame's fastest round counts (the machine is shared). */
-const ROUNDS = Number(process.argv[4] ?? 3);
+const ROUNDS = Number(process.argv[4] ?? 5);
 /** Live windows of the page; the least disturbed counts. */
-const LIVE_ROUNDS = Number(process.argv[5] ?? 3);
+const LIVE_ROUNDS = Number(process.argv[5] ?? 5);
 
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
@@ -103,6 +103,8 @@ try {
     wasm_speed_vs_native_median: nativeMedian / wasmMedian,
     wasm_speed_vs_native_mean: nativeMean / wasmMean,
     same_state_hash: rounds.every((r) => r.native.state_hash === r.wasm.hash),
+    // Each round's own medians: how much the machine disturbed each side.
+    round_medians: rounds.map((r) => ({ native: median(r.native.times_ms), wasm: median(r.wasm.times) })),
     page_sim_ms_per_frame: { median: liveOut.median, mean: mean(liveOut.ms), frames: liveOut.ms.length },
     page_window_medians: windows.map((w) => w.median),
     page_fps_headless_software: liveFps,

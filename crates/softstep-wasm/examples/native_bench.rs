@@ -8,15 +8,30 @@ use std::time::Instant;
 
 use softstep::{presets, Method};
 
+/// Says what is wrong with an argument and exits with status 2.
+fn bad(what: &str, problem: impl std::fmt::Display) -> ! {
+    eprintln!("native_bench: {what}: {problem}");
+    eprintln!("usage: native_bench SCENE METHOD STEPS_PER_FRAME H FRAMES");
+    std::process::exit(2)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let get = |i: usize, default: &str| args.get(i).cloned().unwrap_or_else(|| default.to_string());
     let scene = get(0, "jello-10");
-    let method: Method = get(1, "rk4").parse().expect("a method name");
-    let steps: u32 = get(2, "10").parse().expect("steps per frame");
-    let h: f64 = get(3, "0.001").parse().expect("a step");
-    let frames: usize = get(4, "300").parse().expect("a frame count");
-    let mut world = presets::preset(&scene).expect("a preset").world(&scene).expect("a valid preset");
+    let method: Method = get(1, "rk4").parse().unwrap_or_else(|e| bad("METHOD", e));
+    let steps: u32 = get(2, "10").parse().unwrap_or_else(|e| bad("STEPS_PER_FRAME", e));
+    let h: f64 = get(3, "0.001").parse().unwrap_or_else(|e| bad("H", e));
+    if !(h.is_finite() && h > 0.0) {
+        bad("H", format!("{h} is not a positive step in seconds"));
+    }
+    let frames: usize = get(4, "300").parse().unwrap_or_else(|e| bad("FRAMES", e));
+    if frames == 0 {
+        bad("FRAMES", "need at least one frame");
+    }
+    let preset =
+        presets::preset(&scene).unwrap_or_else(|| bad("SCENE", format!("no preset named {scene:?}")));
+    let mut world = preset.world(&scene).unwrap_or_else(|e| bad("SCENE", e));
     world.set_method(method);
     let mut times = Vec::with_capacity(frames);
     for _ in 0..frames {
