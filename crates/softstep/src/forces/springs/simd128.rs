@@ -33,7 +33,8 @@ use crate::model::Spring;
 /// Without the square root and division at all (wrong physics, for the measurement only) it
 /// would be 2.55: they are the loop's largest cost. In headless Chromium (the target): 2.86
 /// before the quad's force laws came first, 2.77 after, 2.71 with the z offsets in the loads,
-/// 2.65 with no loop strength reduction (`.cargo/config.toml`).
+/// 2.65 with no loop strength reduction (`.cargo/config.toml`), 2.63 with the shared particle's
+/// x and y loaded as splats.
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
     springs: &[Spring],
@@ -186,7 +187,7 @@ unsafe fn scatter_pair(p: &Ptrs, s0: &Spring, s1: &Spring, [fx, fy, fz]: [v128; 
 
 /// `q_a − q_b` of two springs in lanes (x, y, z), for `q` positions or velocities (flat, particle
 /// `i` at `[3i..3i + 3]`; `a0`… are those offsets). When both springs start at the same particle
-/// its coordinates are loaded once and splatted: the same subtractions, so the same bits.
+/// its coordinates are loaded once, as splats: the same subtractions, so the same bits.
 ///
 /// # Safety
 /// The offsets must be in range for `q`.
@@ -204,9 +205,9 @@ unsafe fn separation(
     let (pa0, pb0, pa1, pb1) = (q.add(a0), q.add(b0), q.add(a1), q.add(b1));
     let load = |p: *const f64| v128_load(p as *const v128);
     if shared {
-        let (a, b0xy, b1xy) = (load(pa0), load(pb0), load(pb1));
-        let dx = f64x2_sub(i64x2_shuffle::<0, 0>(a, a), i64x2_shuffle::<0, 2>(b0xy, b1xy));
-        let dy = f64x2_sub(i64x2_shuffle::<1, 1>(a, a), i64x2_shuffle::<1, 3>(b0xy, b1xy));
+        let (b0xy, b1xy) = (load(pb0), load(pb1));
+        let dx = f64x2_sub(v128_load64_splat(pa0 as *const u64), i64x2_shuffle::<0, 2>(b0xy, b1xy));
+        let dy = f64x2_sub(v128_load64_splat(pa0.add(1) as *const u64), i64x2_shuffle::<1, 3>(b0xy, b1xy));
         let dz = f64x2_sub(f64x2_splat(*pa0.add(2)), f64x2(*pb0.add(2), *pb1.add(2)));
         (dx, dy, dz)
     } else {
