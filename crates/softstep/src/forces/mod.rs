@@ -15,8 +15,8 @@ mod parallel;
 mod springs;
 
 pub use parallel::ParallelForces;
-use springs::serial_spring_forces;
 pub(crate) use springs::COINCIDENT_LEN2;
+use springs::{serial_spring_forces, SpringInput};
 
 /// The mouse spring: pulls selected particles toward a target point.
 #[derive(Clone, Debug, PartialEq)]
@@ -103,9 +103,10 @@ pub fn accelerations_with<const MEASURE: bool>(
             (0..n).filter(|&i| inv_mass[i] > 0.0).map(|i| env.drag * v[i].length_squared()).sum();
     }
 
+    let input = SpringInput { springs: model.springs(), first_index: 0, x, v };
     match parallel {
-        Some(p) if p.workers() > 1 => p.spring_forces::<MEASURE>(model.springs(), x, v, a, &mut totals),
-        _ => serial_spring_forces::<MEASURE>(model.springs(), 0, x, v, a, &mut totals),
+        Some(p) if p.workers() > 1 => p.spring_forces::<MEASURE>(input, a, &mut totals),
+        _ => serial_spring_forces::<MEASURE>(input, a, &mut totals),
     }
 
     // The user force and the mouse spring.

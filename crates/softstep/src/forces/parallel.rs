@@ -2,8 +2,7 @@
 
 use glam::DVec3;
 
-use super::{serial_spring_forces, ForceTotals};
-use crate::model::Spring;
+use super::{serial_spring_forces, ForceTotals, SpringInput};
 
 /// The spring pass split over a thread pool: the springs are cut into one contiguous range per
 /// worker; worker 0 adds into the caller's buffer, the others into buffers of their own, which
@@ -35,13 +34,11 @@ impl ParallelForces {
 
     pub(super) fn spring_forces<const MEASURE: bool>(
         &mut self,
-        springs: &[Spring],
-        x: &[DVec3],
-        v: &[DVec3],
+        input: SpringInput<'_>,
         f: &mut [DVec3],
         totals: &mut ForceTotals,
     ) {
-        serial_spring_forces::<MEASURE>(springs, 0, x, v, f, totals)
+        serial_spring_forces::<MEASURE>(input, f, totals)
     }
 }
 
@@ -66,13 +63,17 @@ impl ParallelForces {
 
     pub(super) fn spring_forces<const MEASURE: bool>(
         &mut self,
-        springs: &[Spring],
-        x: &[DVec3],
-        v: &[DVec3],
+        input: SpringInput<'_>,
         f: &mut [DVec3],
         totals: &mut ForceTotals,
     ) {
         use rayon::prelude::*;
+        let springs = input.springs;
+        let share = |start: usize, end: usize| SpringInput {
+            springs: &springs[start..end],
+            first_index: start,
+            ..input
+        };
         let workers = self.workers();
         let chunk = springs.len().div_ceil(workers).max(1);
         for p in &mut self.partial {
@@ -84,13 +85,13 @@ impl ParallelForces {
         self.pool.install(|| {
             let (own, rest) = sums.split_first_mut().expect("one worker at least");
             rayon::join(
-                || serial_spring_forces::<MEASURE>(&springs[..chunk.min(springs.len())], 0, x, v, f, own),
+                || serial_spring_forces::<MEASURE>(share(0, chunk.min(springs.len())), f, own),
                 || {
                     partial.par_iter_mut().zip(rest.par_iter_mut()).enumerate().for_each(|(k, (buf, t))| {
                         buf.fill(DVec3::ZERO);
                         let start = ((k + 1) * chunk).min(springs.len());
                         let end = ((k + 2) * chunk).min(springs.len());
-                        serial_spring_forces::<MEASURE>(&springs[start..end], start, x, v, buf, t);
+                        serial_spring_forces::<MEASURE>(share(start, end), buf, t);
                     })
                 },
             )

@@ -17,26 +17,36 @@ mod simd128;
 /// force: the smallest normal f64 (ends closer than 1.5e-154 m), so `1/|d|²` stays finite.
 pub(crate) const COINCIDENT_LEN2: f64 = f64::MIN_POSITIVE;
 
+/// What a spring pass reads: a run of the model's springs and the state they act in.
+#[derive(Clone, Copy)]
+pub(super) struct SpringInput<'a> {
+    /// The springs of this pass (all of them, or one worker's share).
+    pub springs: &'a [Spring],
+    /// The model's index of `springs[0]`, so the worst stretch is reported by model index.
+    pub first_index: usize,
+    /// Positions, m.
+    pub x: &'a [DVec3],
+    /// Velocities, m/s.
+    pub v: &'a [DVec3],
+}
+
 /// The spring pass on the calling thread: four at a time with AVX or wasm SIMD, one at a time
 /// elsewhere.
 #[inline(always)]
 pub(super) fn serial_spring_forces<const MEASURE: bool>(
-    springs: &[Spring],
-    first_index: usize,
-    x: &[DVec3],
-    v: &[DVec3],
+    input: SpringInput<'_>,
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    avx::spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
+    avx::spring_forces::<MEASURE>(input, f, totals);
     #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-    simd128::spring_forces::<MEASURE>(springs, first_index, x, v, f, totals);
+    simd128::spring_forces::<MEASURE>(input, f, totals);
     #[cfg(not(any(
         all(target_arch = "x86_64", target_feature = "avx"),
         all(target_arch = "wasm32", target_feature = "simd128")
     )))]
-    spring_forces_scalar::<MEASURE>(springs, first_index, x, v, f, totals);
+    spring_forces_scalar::<MEASURE>(input, f, totals);
 }
 
 /// The spring pass one spring at a time, for CPUs without AVX and wasm without SIMD: the
@@ -51,15 +61,12 @@ pub(super) fn serial_spring_forces<const MEASURE: bool>(
     allow(dead_code)
 )]
 fn spring_forces_scalar<const MEASURE: bool>(
-    springs: &[Spring],
-    first_index: usize,
-    x: &[DVec3],
-    v: &[DVec3],
+    input: SpringInput<'_>,
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    let Some(pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
-    pass.finish_from(0, springs, x, v, totals);
+    let Some(pass) = SpringPass::<MEASURE>::new(input, f) else { return };
+    pass.finish_from(0, input, totals);
 }
 
 /// One pass of the spring kernels: the scatter and (with `MEASURE`) the measurement lanes; the
@@ -85,11 +92,11 @@ struct Lanes {
 }
 
 impl<const MEASURE: bool> SpringPass<MEASURE> {
-    fn new(springs: &[Spring], first_index: usize, f: &mut [DVec3]) -> Option<Self> {
-        let first = springs.first()?;
+    fn new(input: SpringInput<'_>, f: &mut [DVec3]) -> Option<Self> {
+        let first = input.springs.first()?;
         Some(SpringPass {
             scatter: Scatter { f: f.as_mut_ptr(), run_a: first.a as usize, run_force: DVec3::ZERO },
-            first_index,
+            first_index: input.first_index,
             measure: Lanes::default(),
         })
     }
@@ -134,14 +141,8 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
 
     /// Springs `start..` of the pass one at a time (all of them in the scalar loop, the last
     /// fewer-than-four in the vector ones), then [`SpringPass::finish`].
-    fn finish_from(
-        mut self,
-        start: usize,
-        springs: &[Spring],
-        x: &[DVec3],
-        v: &[DVec3],
-        totals: &mut ForceTotals,
-    ) {
+    fn finish_from(mut self, start: usize, input: SpringInput<'_>, totals: &mut ForceTotals) {
+        let SpringInput { springs, x, v, .. } = input;
         for (s, sp) in springs.iter().enumerate().skip(start) {
             // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and
             // `x` and `v` have `model.len()` entries (asserted by `accelerations`).
@@ -220,10 +221,11 @@ mod kernel_tests {
     ) -> (Vec<u64>, ForceTotals) {
         let mut f = vec![DVec3::ZERO; x.len()];
         let mut totals = ForceTotals::default();
+        let input = SpringInput { springs, first_index: 7, x, v };
         if vector {
-            avx::spring_forces::<MEASURE>(springs, 7, x, v, &mut f, &mut totals);
+            avx::spring_forces::<MEASURE>(input, &mut f, &mut totals);
         } else {
-            spring_forces_scalar::<MEASURE>(springs, 7, x, v, &mut f, &mut totals);
+            spring_forces_scalar::<MEASURE>(input, &mut f, &mut totals);
         }
         (f.iter().flat_map(|p| p.to_array()).map(f64::to_bits).collect(), totals)
     }

@@ -4,8 +4,7 @@ use std::arch::x86_64::*;
 
 use glam::DVec3;
 
-use super::{ForceTotals, SpringPass, COINCIDENT_LEN2};
-use crate::model::Spring;
+use super::{ForceTotals, SpringInput, SpringPass, COINCIDENT_LEN2};
 
 /// Adds every spring's force to `f`. The hot loop of the engine (with AVX; elsewhere
 /// [`spring_forces_scalar`], the same arithmetic in the same order, so the same bits).
@@ -37,14 +36,12 @@ use crate::model::Spring;
 /// best of 5).
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
-    springs: &[Spring],
-    first_index: usize,
-    x: &[DVec3],
-    v: &[DVec3],
+    input: SpringInput<'_>,
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
+    let SpringInput { springs, x, v, .. } = input;
+    let Some(mut pass) = SpringPass::<MEASURE>::new(input, f) else { return };
     let xp = x.as_ptr() as *const f64;
     let vp = v.as_ptr() as *const f64;
     let fp = pass.scatter.f as *mut f64;
@@ -164,7 +161,7 @@ pub(super) fn spring_forces<const MEASURE: bool>(
         }
     }
     let done = springs.len() - quads.remainder().len();
-    pass.finish_from(done, springs, x, v, totals);
+    pass.finish_from(done, input, totals);
 }
 
 /// `q_a − q_b` of four springs in lanes (x, y, z), for `q` positions or velocities (flat,

@@ -4,7 +4,7 @@ use core::arch::wasm32::*;
 
 use glam::DVec3;
 
-use super::{ForceTotals, SpringPass, COINCIDENT_LEN2};
+use super::{ForceTotals, SpringInput, SpringPass, COINCIDENT_LEN2};
 use crate::model::Spring;
 
 /// Adds every spring's force to `f`: the wasm counterpart of the AVX loop (`avx.rs`), with the
@@ -37,14 +37,12 @@ use crate::model::Spring;
 /// x and y loaded as splats.
 #[inline(always)]
 pub(super) fn spring_forces<const MEASURE: bool>(
-    springs: &[Spring],
-    first_index: usize,
-    x: &[DVec3],
-    v: &[DVec3],
+    input: SpringInput<'_>,
     f: &mut [DVec3],
     totals: &mut ForceTotals,
 ) {
-    let Some(mut pass) = SpringPass::<MEASURE>::new(springs, first_index, f) else { return };
+    let SpringInput { springs, x, v, .. } = input;
+    let Some(mut pass) = SpringPass::<MEASURE>::new(input, f) else { return };
     let ptrs =
         Ptrs { x: x.as_ptr() as *const f64, v: v.as_ptr() as *const f64, f: pass.scatter.f as *mut f64 };
     let mut quads = springs.chunks_exact(4);
@@ -78,7 +76,7 @@ pub(super) fn spring_forces<const MEASURE: bool>(
         }
     }
     let done = springs.len() - quads.remainder().len();
-    pass.finish_from(done, springs, x, v, totals);
+    pass.finish_from(done, input, totals);
 }
 
 /// Positions, velocities and forces as flat f64 arrays: particle `i` at `[3i..3i + 3]`.
