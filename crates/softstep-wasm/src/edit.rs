@@ -13,7 +13,9 @@ use crate::Sim;
 impl Sim {
     /// Applies an edit (the engine's message on error; nothing changes then).
     fn apply(&mut self, edit: Edit) -> Result<(), String> {
-        edit.apply(&mut self.world).map_err(|e| e.to_string())
+        edit.apply(&mut self.world).map_err(|e| e.to_string())?;
+        self.checkpoint_now();
+        Ok(())
     }
 }
 
@@ -90,6 +92,7 @@ impl Sim {
     #[wasm_bindgen(js_name = setAllSprings)]
     pub fn set_all_springs(&mut self, stiffness: f64, damping: f64) -> Result<(), String> {
         self.world.edit_model(|m| m.set_all_springs(stiffness, damping)).map_err(|e| e.to_string())?;
+        self.checkpoint_now();
         self.new_spring = (stiffness, damping);
         Ok(())
     }
@@ -103,6 +106,7 @@ impl Sim {
         let (stiffness, damping) = self.new_spring;
         let spring = Spring { a, b, rest_length, stiffness, damping };
         let s = self.world.edit_model(|m| m.add_spring(spring)).map_err(|e| e.to_string())?;
+        self.checkpoint_now();
         self.topology_version = self.topology_version.wrapping_add(1);
         Ok(s)
     }

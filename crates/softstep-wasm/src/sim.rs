@@ -6,7 +6,7 @@
 use std::ops::ControlFlow;
 
 use softstep::presets;
-use softstep::{Method, Scene, SceneError, Settings, World};
+use softstep::{Method, Scene, SceneError, Settings, State, World};
 use wasm_bindgen::prelude::*;
 
 use crate::selection::DEFAULT_MOUSE_STIFFNESS;
@@ -47,6 +47,10 @@ pub struct Sim {
     pub(crate) strain: Vec<f32>,
     /// Changes whenever the render views must be remade.
     pub(crate) topology_version: u32,
+    /// The last good checkpoint ([`crate::diagnose`]): the state where the run on screen began
+    /// with its present model, method and step — the scene's start, or just after the latest
+    /// edit, change of method or step, or remedy.
+    pub(crate) checkpoint: State,
 }
 
 pub(crate) fn scene_err(e: SceneError) -> String {
@@ -57,6 +61,7 @@ impl Sim {
     /// A sim of a validated scene.
     pub fn from_scene(scene: Scene, origin: &str) -> Result<Sim, String> {
         let world = scene.world(origin).map_err(scene_err)?;
+        let checkpoint = world.state().clone();
         let new_spring = scene.springs.first().map_or((5.0, 0.1), |s| (s.stiffness, s.damping));
         Ok(Sim {
             world,
@@ -68,7 +73,14 @@ impl Sim {
             segments: Vec::new(),
             strain: Vec::new(),
             topology_version: 0,
+            checkpoint,
         })
+    }
+
+    /// After an edit, a change of method or step, or a remedy, the present state is the
+    /// checkpoint: the run from here is the one a diagnosis must replay.
+    pub(crate) fn checkpoint_now(&mut self) {
+        self.checkpoint.clone_from(self.world.state());
     }
 
     /// The wrapped world.
@@ -202,6 +214,7 @@ impl Sim {
     pub fn set_method(&mut self, name: &str) -> Result<(), String> {
         let m: Method = name.parse().map_err(|e: softstep::integrate::UnknownMethod| e.to_string())?;
         self.world.set_method(m);
+        self.checkpoint_now();
         Ok(())
     }
 
@@ -214,7 +227,9 @@ impl Sim {
     /// Sets the largest step, s (finite, > 0).
     #[wasm_bindgen(js_name = setMaxStep)]
     pub fn set_max_step(&mut self, h: f64) -> Result<(), String> {
-        self.edit_settings(|s| s.step.max_step = h)
+        self.edit_settings(|s| s.step.max_step = h)?;
+        self.checkpoint_now();
+        Ok(())
     }
 
     /// Simulated seconds per wall-clock second.
@@ -275,7 +290,9 @@ impl Sim {
         self.edit_settings(|s| {
             s.step.rtol = rtol;
             s.step.atol = atol;
-        })
+        })?;
+        self.checkpoint_now();
+        Ok(())
     }
 
     /// Simulated time, s.

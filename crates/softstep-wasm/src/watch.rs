@@ -145,7 +145,12 @@ impl Sim {
     /// injection).
     #[wasm_bindgen(js_name = explosionJson)]
     pub fn explosion_json(&self) -> String {
-        let Some(e) = self.world.explosion() else { return String::new() };
+        self.world.explosion().map_or_else(String::new, |e| self.explosion_report(e))
+    }
+}
+
+impl Sim {
+    fn explosion_report(&self, e: &softstep::Explosion) -> String {
         let injected = match e.reason {
             ExplosionReason::EnergyInjection { injected, .. } => Some(injected),
             _ => None,
@@ -161,7 +166,10 @@ impl Sim {
         })
         .to_string()
     }
+}
 
+#[wasm_bindgen]
+impl Sim {
     /// The integrator failure that stopped the world (`Stop::Failed`), as JSON, or `""`:
     /// `{"time", "kind", "message", "error", "detail", "method", "adaptive", "implicit",
     /// "max_step", "min_step", "rtol", "atol"}`. `time` is that of the last good state (the
@@ -198,6 +206,22 @@ impl Sim {
     #[wasm_bindgen(js_name = clearExplosion)]
     pub fn clear_explosion(&mut self) {
         self.world.clear_explosion();
+        self.checkpoint_now();
+    }
+
+    /// Lets an exploded world go on past its explosion ("keep going", `World::keep_going`): the
+    /// detector's verdict stands (`passedExplosionJson`), and only a non-finite state stops the
+    /// world from here. False (nothing changes) unless it is stopped by an explosion with a finite
+    /// state.
+    #[wasm_bindgen(js_name = keepGoing)]
+    pub fn keep_going(&mut self) -> bool {
+        self.world.keep_going()
+    }
+
+    /// The explosion the world was let run past, as `explosionJson` writes one, or `""`.
+    #[wasm_bindgen(js_name = passedExplosionJson)]
+    pub fn passed_explosion_json(&self) -> String {
+        self.world.passed_explosion().map_or_else(String::new, |e| self.explosion_report(e))
     }
 
     // ---- bits -------------------------------------------------------------------------------

@@ -370,8 +370,13 @@ impl Scene {
 
     /// The scene of a world's present state (every rest length written out).
     pub fn from_world(name: &str, description: Option<String>, world: &World) -> Scene {
+        Scene::from_world_at(name, description, world, world.state())
+    }
+
+    /// The world's model and settings at another state of it (a checkpoint kept earlier).
+    pub fn from_world_at(name: &str, description: Option<String>, world: &World, state: &State) -> Scene {
+        assert_eq!(state.len(), world.model().len(), "the state must be of this world's particles");
         let model = world.model();
-        let state = world.state();
         let particles = (0..model.len())
             .map(|i| ParticleDef {
                 position: state.x()[i].to_array(),

@@ -216,6 +216,9 @@ pub struct World {
     audit: EnergyAudit,
     stats: Stats,
     stop: Option<Stop>,
+    /// The explosion the user chose to run past ([`World::keep_going`]): from then on the
+    /// detector only watches for a non-finite state.
+    passed: Option<Explosion>,
     accumulator: f64,
 }
 
@@ -241,6 +244,7 @@ impl World {
             audit,
             stats: Stats { smallest_step_taken: f64::INFINITY, ..Stats::default() },
             stop: None,
+            passed: None,
             accumulator: 0.0,
         })
     }
@@ -381,9 +385,39 @@ impl World {
     /// restarts the energy ledger from the present state.
     pub fn clear_explosion(&mut self) {
         self.stop = None;
+        self.passed = None;
         let (terms, _) = measure(&self.model, &self.external, &self.state);
         self.audit = EnergyAudit::new(self.audit.settings, &self.model, self.state.x(), terms);
         self.solver.restart();
+    }
+
+    /// Lets an exploded world go on past its explosion ("let it blow"): the verdict stands
+    /// ([`World::passed_explosion`] keeps it), the ledger keeps counting, and from here on only a
+    /// non-finite state stops the world. Returns false (and changes nothing) unless the world is
+    /// stopped by an explosion with a finite state; a failed integrator cannot go on.
+    pub fn keep_going(&mut self) -> bool {
+        match &self.stop {
+            Some(Stop::Exploded(e)) if e.reason != ExplosionReason::NonFinite => {
+                self.passed = Some(e.clone());
+                self.stop = None;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The explosion this world was let run past ([`World::keep_going`]), if any.
+    pub fn passed_explosion(&self) -> Option<&Explosion> {
+        self.passed.as_ref()
+    }
+
+    /// The detector's verdict on an audit: after [`World::keep_going`] only a non-finite state
+    /// counts.
+    fn verdict(&self, audited: Result<(), Explosion>) -> Result<(), Explosion> {
+        match audited {
+            Err(e) if self.passed.is_some() && e.reason != ExplosionReason::NonFinite => Ok(()),
+            other => other,
+        }
     }
 
     /// Energy of the present state (one force evaluation, not counted in the stats).
@@ -398,7 +432,8 @@ impl World {
         }
         let (terms, totals) = measure(&self.model, &self.external, &self.state);
         let checked = if self.state.is_finite() {
-            self.audit.check(self.state.t, terms, totals)
+            let audited = self.audit.check(self.state.t, terms, totals);
+            self.verdict(audited)
         } else {
             Err(Explosion { time: self.state.t, reason: ExplosionReason::NonFinite })
         };
@@ -424,7 +459,8 @@ impl World {
         // audit comes first: a world that is blowing up often fails its integrator too (an
         // adaptive step shrinking to nothing), and then the verdict is the explosion.
         self.restore_snapshot();
-        let stop = match self.audit.check(start_t, start.0, start.1) {
+        let audited = self.audit.check(start_t, start.0, start.1);
+        let stop = match self.verdict(audited) {
             Err(explosion) => Stop::Exploded(explosion),
             // No trial down to the smallest step gave a finite state.
             Ok(()) if matches!(error, StepError::StepSizeUnderflow { error, .. } if !error.is_finite()) => {
@@ -630,7 +666,8 @@ impl World {
             self.restore_snapshot();
             Err(Explosion { time: self.state.t, reason: ExplosionReason::NonFinite })
         } else {
-            self.audit.check(start_t, terms, totals)
+            let audited = self.audit.check(start_t, terms, totals);
+            self.verdict(audited)
         };
         result.map_err(Stop::Exploded).inspect_err(|e| self.stop = Some(e.clone()))
     }

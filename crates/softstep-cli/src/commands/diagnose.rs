@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use softstep::lab::diagnose::{diagnose, Verdict};
+use softstep::lab::diagnose::{diagnose, Action, Verdict};
 use softstep::Method;
 
 use crate::error::{positive_seconds, CliResult};
@@ -64,6 +64,21 @@ pub fn main(args: Args) -> CliResult {
                     last.dt,
                     last.reason.as_deref().unwrap_or("")
                 )
+            }
+        }
+        if matches!(d.verdict, Verdict::NumericalInstability | Verdict::NotFixedBySmallerSteps) {
+            if d.remedies.is_empty() {
+                println!(
+                    "remedies: none of those tried ran clean (other methods at this step, stiffer springs)"
+                );
+            }
+            for r in &d.remedies {
+                let what = match r.action {
+                    Action::Step { dt } => format!("a step of {dt:.6e} s"),
+                    Action::Method { method } => format!("--integrator {method} at dt = {}", d.dt),
+                    Action::Stiffer { factor } => format!("springs {factor}× stiffer, same step"),
+                };
+                println!("remedy: {what} — ran clean for {} s", d.duration);
             }
         }
     }

@@ -7,6 +7,10 @@
 //! step is to blame); `not-fixed-by-smaller-steps` (h/2⁸ still stops: look at the scene — its
 //! physics, a spring stretched apart — not the step); `integrator-failed` (no explosion, but the
 //! integrator could not go on: a tolerance it cannot meet, a linear solve that does not converge).
+//!
+//! A remedy is offered only when a trial of its own ran clean: the largest stable step found;
+//! another method (RK4, implicit Euler, adaptive Dormand–Prince) at the same step; springs four
+//! times stiffer. So the advice never names a fix that was not seen to work on this scene.
 
 use std::ops::ControlFlow;
 
@@ -56,6 +60,42 @@ pub enum Verdict {
     IntegratorFailed,
 }
 
+/// What a remedy changes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Action {
+    /// Take steps of `dt` seconds (the largest stable step found).
+    Step {
+        /// The step, s.
+        dt: f64,
+    },
+    /// Switch to `method` at the same step.
+    Method {
+        /// The method.
+        method: Method,
+    },
+    /// Make every spring `factor` times as stiff as the first (the page's one stiffness).
+    Stiffer {
+        /// The factor.
+        factor: f64,
+    },
+}
+
+/// A remedy, with the trial that showed it works.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Remedy {
+    /// What to change.
+    pub action: Action,
+    /// Its trial (stable: only remedies that ran clean are offered).
+    pub trial: Trial,
+}
+
+/// Methods tried as remedies, in the order offered: the column's RK4, then the A-stable implicit
+/// Euler, then the adaptive Dormand–Prince (its step at most the step diagnosed).
+const REMEDY_METHODS: [Method; 3] = [Method::Rk4, Method::ImplicitEuler, Method::DormandPrince];
+/// The stiffness factor tried when smaller steps do not help.
+pub const STIFFER: f64 = 4.0;
+
 /// The diagnosis.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Diagnosis {
@@ -71,8 +111,10 @@ pub struct Diagnosis {
     pub verdict: Verdict,
     /// The largest step found stable (numerical-instability only), s.
     pub largest_stable_step: Option<f64>,
-    /// Every trial, in the order run.
+    /// Every trial of the step, in the order run.
     pub trials: Vec<Trial>,
+    /// The remedies seen to work, best first (none for `stable` and `integrator-failed`).
+    pub remedies: Vec<Remedy>,
 }
 
 fn trial(scene: &Scene, origin: &str, method: Method, dt: f64, duration: f64) -> Result<Trial, SceneError> {
@@ -107,7 +149,8 @@ pub fn diagnose(
     dt: f64,
     duration: f64,
 ) -> Result<Diagnosis, SceneError> {
-    let mut trials = vec![trial(scene, origin, method, dt, duration)?];
+    let run = |scene: &Scene, method: Method, dt: f64| trial(scene, origin, method, dt, duration);
+    let mut trials = vec![run(scene, method, dt)?];
     let mut verdict = Verdict::Stable;
     let mut largest = None;
     if trials[0].exploded_at.is_none() && trials[0].failed_at.is_some() {
@@ -117,7 +160,7 @@ pub fn diagnose(
         let mut unstable = dt;
         for k in 1..=HALVINGS {
             let h = dt / (1u64 << k) as f64;
-            let t = trial(scene, origin, method, h, duration)?;
+            let t = run(scene, method, h)?;
             let stable = t.stable();
             trials.push(t);
             if stable {
@@ -125,7 +168,7 @@ pub fn diagnose(
                 let mut stable = h;
                 for _ in 0..BISECTIONS {
                     let mid = (stable * unstable).sqrt();
-                    let t = trial(scene, origin, method, mid, duration)?;
+                    let t = run(scene, method, mid)?;
                     if !t.stable() {
                         unstable = mid;
                     } else {
@@ -140,6 +183,32 @@ pub fn diagnose(
             unstable = h;
         }
     }
+    let mut remedies = Vec::new();
+    if let Some(h) = largest {
+        let trial = trials.iter().rev().find(|t| t.dt == h).expect("the stable step's trial").clone();
+        remedies.push(Remedy { action: Action::Step { dt: h }, trial });
+    }
+    if matches!(verdict, Verdict::NumericalInstability | Verdict::NotFixedBySmallerSteps) {
+        for m in REMEDY_METHODS.into_iter().filter(|&m| m != method) {
+            let t = run(scene, m, dt)?;
+            if t.stable() {
+                remedies.push(Remedy { action: Action::Method { method: m }, trial: t });
+            }
+        }
+    }
+    if verdict == Verdict::NotFixedBySmallerSteps {
+        if let Some(first) = scene.springs.first() {
+            let mut stiffer = scene.clone();
+            let ks = STIFFER * first.stiffness;
+            for s in &mut stiffer.springs {
+                s.stiffness = ks;
+            }
+            let t = run(&stiffer, method, dt)?;
+            if t.stable() {
+                remedies.push(Remedy { action: Action::Stiffer { factor: STIFFER }, trial: t });
+            }
+        }
+    }
     Ok(Diagnosis {
         scene: scene.name.clone(),
         integrator: method,
@@ -148,5 +217,6 @@ pub fn diagnose(
         verdict,
         largest_stable_step: largest,
         trials,
+        remedies,
     })
 }
