@@ -4,4 +4,6 @@ import { defineConfig } from 'vite';
 export default defineConfig({
   base: './',
   build: { outDir: 'dist', emptyOutDir: true, target: 'es2022', chunkSizeWarningLimit: 1500 },
+  // The diagnosis worker imports the engine as an ES module, as the page does.
+  worker: { format: 'es' },
 });

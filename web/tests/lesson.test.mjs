@@ -186,19 +186,3 @@ test('lesson: an exception in a frame is shown, the loop goes on, and Reset reco
   assert.deepEqual(page.softstepErrors, []);
   await page.close();
 });
-
-test('a Kaboom under rk4 never offers "Switch to RK4"', async () => {
-  // cloth-48 under its own rk4 stretches a spring past its limit early: the remedies must fit.
-  const page = await open(context, server.url, 'preset=cloth-48');
-  await page.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
-  assert.equal(await page.evaluate(() => window.softstep.app.sim.method()), 'rk4');
-  await screenshot(page, 'lesson-kaboom-on-rk4');
-  assert.equal(await page.isHidden('#kaboom-rk4'), true, 'no switch to the method already running');
-  assert.equal(await page.isVisible('#kaboom-halve'), true);
-  await page.close();
-  // Under euler the switch is offered.
-  const euler = await open(context, server.url, 'preset=gona-blow&method=euler');
-  await euler.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
-  assert.equal(await euler.isVisible('#kaboom-rk4'), true);
-  await euler.close();
-});

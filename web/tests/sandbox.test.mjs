@@ -203,12 +203,12 @@ test('gona-blow under euler shows Kaboom; after switching to RK4 and reset it su
   await page.close();
 });
 
-test('gona-blow under euler: Kaboom, then "Halve the step" resumes from there and it holds', async () => {
+test('gona-blow under euler: Kaboom, then "Halve the step" restarts from the checkpoint its trial held from, and it holds', async () => {
   const page = await open(context, server.url, 'preset=gona-blow&method=euler');
   await page.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
   const at = await page.evaluate(() => window.softstep.app.sim.time());
   assert.equal(await page.isHidden('#failure'), true, 'an explosion is not an integrator failure');
-  await page.click('#kaboom-halve');
+  await page.click('#kaboom-halve', { timeout: 60000 });
   const after = await page.evaluate(() => ({
     running: window.softstep.app.running,
     h: window.softstep.app.sim.maxStep(),
@@ -216,10 +216,10 @@ test('gona-blow under euler: Kaboom, then "Halve the step" resumes from there an
     t: window.softstep.app.sim.time(),
   }));
   assert.deepEqual({ running: after.running, h: after.h, exploded: after.exploded }, { running: true, h: 0.005, exploded: false });
-  assert.ok(after.t >= at && after.t < at + 5, `it resumes where it stopped (${at} → ${after.t})`);
+  assert.ok(after.t < 2, `it restarts from the checkpoint, the scene's start (${at} → ${after.t})`);
   assert.equal(await page.isHidden('#kaboom'), true);
   assert.ok(page.url().includes('maxStep=0.005'), page.url());
-  await page.waitForFunction((at) => window.softstep.app.sim.time() > at + 20, at, { timeout: 30000 });
+  await page.waitForFunction((at) => window.softstep.app.sim.time() > at + 5, at, { timeout: 60000 });
   await screenshot(page, 'kaboom-halved');
   assert.equal(await page.evaluate(() => window.softstep.app.sim.exploded()), false, 'at 0.005 s gona-blow holds');
   assert.equal(await page.isHidden('#kaboom'), true);

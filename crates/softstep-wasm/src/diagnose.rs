@@ -36,6 +36,15 @@ impl Sim {
         self.checkpoint.t
     }
 
+    /// Back to the last good checkpoint's state (its time included), where a diagnosis's trials
+    /// began: a remedy the diagnosis saw hold from there restarts from there. The world is
+    /// stopped until `clearExplosion`.
+    #[wasm_bindgen(js_name = restoreCheckpoint)]
+    pub fn restore_checkpoint(&mut self) {
+        let checkpoint = self.checkpoint.clone();
+        self.world.edit(|_, state| state.clone_from(&checkpoint));
+    }
+
     /// The last good checkpoint as scene JSON: the present model, method and settings at the
     /// checkpoint's state (what the diagnosis worker loads).
     #[wasm_bindgen(js_name = checkpointSceneJson)]
@@ -78,6 +87,13 @@ mod tests {
         let d: serde_json::Value =
             serde_json::from_str(&replay.diagnose_json(0.01, exploded_at - t + 1.0).unwrap()).unwrap();
         assert_eq!(d["verdict"], "numerical-instability", "{d}");
+        // A remedy restarts from the checkpoint the trials began at.
+        sim.restore_checkpoint();
+        assert_eq!(sim.time(), 0.0);
+        sim.set_max_step(0.005).unwrap();
+        sim.clear_explosion();
+        sim.run(exploded_at + 5.0, 0.005);
+        assert!(!sim.exploded(), "the halved step holds from the checkpoint");
     }
 
     #[test]

@@ -108,7 +108,11 @@ export interface Explosion {
 
 /** The explosion that stopped the sim, or null. */
 export function explosion(sim: Sim): Explosion | null {
-  const text = sim.explosionJson();
+  return explosionFrom(sim.explosionJson());
+}
+
+/** An explosion from the engine's JSON (`explosionJson`, `passedExplosionJson`); "" is none. */
+export function explosionFrom(text: string): Explosion | null {
   return text ? (JSON.parse(text) as Explosion) : null;
 }
 

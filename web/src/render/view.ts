@@ -261,6 +261,32 @@ export class View {
     }
   }
 
+  /** Keeps every finite particle in sight (after "keep going", a body flying apart): the camera
+   *  looks at their bounding box's centre and backs off, never in, as the box grows. */
+  keepInView(x: ArrayLike<number>): void {
+    const n = Math.floor(x.length / 3);
+    const min = new THREE.Vector3(Infinity, Infinity, Infinity);
+    const max = new THREE.Vector3(-Infinity, -Infinity, -Infinity);
+    const p = new THREE.Vector3();
+    for (let i = 0; i < n; i++) {
+      p.set(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+      if (!Number.isFinite(p.x + p.y + p.z)) continue;
+      min.min(p);
+      max.max(p);
+    }
+    if (!Number.isFinite(min.x) || !Number.isFinite(max.x)) return;
+    const center = min.clone().add(max).multiplyScalar(0.5);
+    const r = max.clone().sub(min).length();
+    const offset = this.camera.position.clone().sub(this.controls.target);
+    const distance = Math.max(offset.length(), r * 1.35);
+    if (!Number.isFinite(distance) || distance <= 0) return;
+    this.controls.target.copy(center);
+    this.camera.position.copy(center).add(offset.setLength(distance));
+    this.camera.far = Math.max(this.camera.far, distance * 4);
+    this.camera.updateProjectionMatrix();
+    this.controls.update();
+  }
+
   /** True while the camera follows the particles (a small body framed on its own). */
   isFollowing(): boolean {
     return this.following !== null;

@@ -216,6 +216,8 @@ export class Panels {
         { name: 'kinetic', color: '#ff9f40' },
         { name: 'gravity', color: '#3fc1ff' },
         { name: 'spring', color: '#8be36b' },
+        // The energy the user's edits put in (or took out), booked apart from the integrator's.
+        { name: 'edit work', color: '#ff6bd6' },
       ]);
       step.setSeries([{ name: 'mean h', color: '#ffd85a' }]);
       evals.setSeries([{ name: 'evals', color: '#d66bff' }]);
@@ -248,7 +250,7 @@ export class Panels {
       e.push(app.runs.map((r) => r.sim.totalEnergy()));
     } else {
       const t = energy(app.sim);
-      e.push([t.total, t.kinetic, t.gravity, t.spring]);
+      e.push([t.total, t.kinetic, t.gravity, t.spring, app.sim.editWork()]);
     }
     step.push(meanH);
     evals.push(evalDelta);

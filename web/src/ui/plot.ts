@@ -7,9 +7,20 @@ export interface Series {
   values: number[];
 }
 
+/** A vertical marker at one sample (the detector's verdict), labelled. */
+export interface Marker {
+  /** The sample it marks, counted from the plot's first push. */
+  sample: number;
+  label: string;
+}
+
 export class Plot {
   readonly series: Series[] = [];
+  /** Markers still on the plot. */
+  readonly markers: Marker[] = [];
   private ctx: CanvasRenderingContext2D;
+  /** Samples pushed since the last clear. */
+  private pushed = 0;
 
   constructor(
     readonly canvas: HTMLCanvasElement,
@@ -26,10 +37,19 @@ export class Plot {
   setSeries(defs: { name: string; color: string }[]): void {
     this.series.length = 0;
     for (const d of defs) this.series.push({ ...d, values: [] });
+    this.markers.length = 0;
+    this.pushed = 0;
   }
 
   clear(): void {
     for (const s of this.series) s.values.length = 0;
+    this.markers.length = 0;
+    this.pushed = 0;
+  }
+
+  /** Marks the newest sample (it scrolls with the data, and goes when the data does). */
+  mark(label: string): void {
+    this.markers.push({ sample: this.pushed - 1, label });
   }
 
   /** Appends one sample to each series, in order (NaN leaves a gap). */
@@ -38,6 +58,8 @@ export class Plot {
       s.values.push(values[k] ?? NaN);
       if (s.values.length > this.capacity) s.values.shift();
     });
+    this.pushed++;
+    while (this.markers.length && this.markers[0].sample < this.pushed - this.capacity) this.markers.shift();
   }
 
   draw(): void {
@@ -55,6 +77,20 @@ export class Plot {
           hi = Math.max(hi, v);
         }
     ctx.font = '10px system-ui, sans-serif';
+    // Markers first, under the curves: a dashed red line with its label.
+    for (const m of this.markers) {
+      const x = w - (this.pushed - 1 - Math.max(m.sample, 0)) * (w / this.capacity);
+      ctx.strokeStyle = '#ff4d4d';
+      ctx.lineWidth = 1;
+      ctx.setLineDash([3, 3]);
+      ctx.beginPath();
+      ctx.moveTo(x, 14);
+      ctx.lineTo(x, h);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.fillStyle = '#ff4d4d';
+      ctx.fillText(m.label, Math.max(0, x - ctx.measureText(m.label).width - 2), h - 16);
+    }
     ctx.fillStyle = '#9aa3b2';
     ctx.fillText(this.title, 4, 11);
     if (!Number.isFinite(lo)) return;

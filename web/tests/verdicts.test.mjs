@@ -1,0 +1,151 @@
+// The detector's word, and what the page does with it. After a Kaboom the panel runs the engine's
+// diagnosis (the CLI's `softstep diagnose`) in a worker on the last good checkpoint and offers only
+// the remedies whose own trial ran clean: when the integrator is to blame, a smaller step (and other
+// methods); when the physics is (a spring stretched apart at any step), never a smaller step and
+// never the method already running. "Keep going" lets it blow: the run goes on past the verdict,
+// whose marker stays on the plots, and stops cleanly once a value is no longer finite. Headless
+// Debian Chromium against web/dist; screenshots under target/web-tests/verdict-*.png.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { open, screenshot, server, context, useBrowser } from './harness.mjs';
+
+useBrowser();
+
+/** Waits for the Kaboom panel's diagnosis and returns it. */
+async function diagnosis(page) {
+  await page.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
+  await page.waitForFunction(() => window.softstep.app.stops.diagnosis?.result || window.softstep.app.stops.diagnosis?.error, null, {
+    timeout: 120000,
+  });
+  return page.evaluate(() => window.softstep.app.stops.diagnosis);
+}
+
+/** Which of the Kaboom panel's buttons show. */
+const buttons = (page) =>
+  page.evaluate(() =>
+    Object.fromEntries(
+      ['halve', 'step', 'rk4', 'implicit', 'adaptive', 'stiffer', 'keep', 'reset'].map((k) => [k, !document.getElementById(`kaboom-${k}`).hidden]),
+    ),
+  );
+
+/** Opens a scene made in the page from a preset with `change` applied to its JSON. */
+async function openVariant(page, preset, change, origin) {
+  const ok = await page.evaluate(
+    ({ preset, change, origin }) => {
+      const sim = window.softstep.engine.Sim.fromPreset(preset);
+      const scene = JSON.parse(sim.toSceneJson());
+      sim.free();
+      Object.assign(scene.environment, change.environment ?? {});
+      Object.assign(scene.simulation, change.simulation ?? {});
+      return window.softstep.app.open({ kind: 'json', text: JSON.stringify(scene), origin });
+    },
+    { preset, change, origin },
+  );
+  assert.equal(ok, true, `${origin} loads`);
+}
+
+test('reproduction 3: when the physics is at fault the panel says so and offers no smaller step and no RK4 on RK4', async () => {
+  // A pendulum under 600 m/s² with no walls stretches its spring past 10× at any step: the
+  // diagnosis must say "not fixed by smaller steps", and the only remedy that ran clean is stiffer
+  // springs.
+  const page = await open(context, server.url, 'preset=pendulum');
+  await openVariant(page, 'pendulum', { environment: { gravity: [0, -600, 0], box: null } }, 'heavy-pendulum.json');
+  const d = await diagnosis(page);
+  await screenshot(page, 'verdict-physics');
+  assert.equal(d.error, null);
+  assert.equal(d.result.verdict, 'not-fixed-by-smaller-steps');
+  assert.match(await page.textContent('#kaboom-text'), /spring 0 stretched to [\d.]+ times its rest length/);
+  assert.match(await page.textContent('#kaboom-diagnosis'), /Not fixed by smaller steps/);
+  const shown = await buttons(page);
+  assert.deepEqual(
+    { halve: shown.halve, step: shown.step, rk4: shown.rk4, stiffer: shown.stiffer },
+    { halve: false, step: false, rk4: false, stiffer: true },
+    'no smaller step, no switch to the method running; the stiffer springs that held',
+  );
+  // The remedy offered is the one the diagnosis saw hold.
+  await page.click('#kaboom-stiffer');
+  const t0 = await page.evaluate(() => window.softstep.app.sim.time());
+  await page.waitForFunction((t0) => window.softstep.app.sim.time() > t0 + 3, t0, { timeout: 30000 });
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.exploded()), false, 'springs 4× stiffer hold');
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});
+
+test('reproduction 3: when the integrator is at fault the panel says smaller steps fix it and offers what held', async () => {
+  const page = await open(context, server.url, 'preset=gona-blow&method=euler');
+  const d = await diagnosis(page);
+  await screenshot(page, 'verdict-numerical');
+  assert.equal(d.result.verdict, 'numerical-instability');
+  assert.ok(d.result.largest_stable_step > 0.005 && d.result.largest_stable_step < 0.01, `${d.result.largest_stable_step}`);
+  assert.equal(d.replay.from, 0, 'replayed from the scene start: no edit was made');
+  assert.match(await page.textContent('#kaboom-diagnosis'), /Smaller steps fix it.*largest stable step found is ≈ 0\.00\d+ s/);
+  const shown = await buttons(page);
+  assert.deepEqual(
+    { halve: shown.halve, step: shown.step, rk4: shown.rk4, implicit: shown.implicit, adaptive: shown.adaptive, stiffer: shown.stiffer },
+    { halve: true, step: false, rk4: true, implicit: true, adaptive: true, stiffer: false },
+  );
+  await page.close();
+});
+
+test('reproduction 5: "Keep going" lets it blow past the verdict, marks the plots, and stops cleanly when non-finite', async () => {
+  // gona-blow-2 under euler with no walls: nothing bounds the growth, so the state overflows.
+  const page = await open(context, server.url, 'preset=gona-blow-2');
+  await openVariant(page, 'gona-blow-2', { environment: { box: null }, simulation: { integrator: 'euler' } }, 'no-walls.json');
+  await page.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
+  const at = await page.evaluate(() => window.softstep.app.sim.time());
+  await page.click('#kaboom-keep');
+  const after = await page.evaluate(() => ({
+    running: window.softstep.app.running,
+    hidden: document.getElementById('kaboom').hidden,
+    markers: window.softstep.app.plots.energy.markers.map((m) => m.label),
+  }));
+  assert.deepEqual(after, { running: true, hidden: true, markers: ['Kaboom'] });
+  await page.waitForFunction((at) => window.softstep.app.sim.time() > at + 0.5, at, { timeout: 30000 });
+  await screenshot(page, 'verdict-keep-going');
+  // On, at many steps a frame so the overflow comes soon. The next stop must be the non-finite one
+  // (no second Kaboom for the energy or the stretch the verdict already named).
+  await page.evaluate(() => window.softstep.app.setParam({ stepsPerFrame: 2000 }));
+  await page.waitForSelector('#kaboom:not([hidden])', { timeout: 120000 });
+  await screenshot(page, 'verdict-non-finite');
+  const end = await page.evaluate(() => {
+    const s = window.softstep.app.sim;
+    const x = window.softstep.engine.positions(s);
+    return {
+      reason: JSON.parse(s.explosionJson()).reason.kind,
+      finite: Array.from(x).every(Number.isFinite),
+      keep: !document.getElementById('kaboom-keep').hidden,
+      text: document.getElementById('kaboom-text').textContent,
+      markers: window.softstep.app.plots.energy.markers.map((m) => m.label),
+      frames: window.softstep.app.loop.frames,
+    };
+  });
+  assert.equal(end.reason, 'non-finite');
+  assert.equal(end.finite, true, 'the last finite state is what is drawn');
+  assert.equal(end.keep, false, 'a non-finite state cannot go on');
+  assert.match(end.text, /no longer finite/);
+  assert.match(end.text, /exploded at t = /, 'the verdict it ran past is named');
+  assert.ok(end.markers.includes('non-finite'), end.markers.join());
+  // The page lives on, and Reset recovers.
+  await page.waitForFunction((f) => window.softstep.app.loop.frames > f + 10, end.frames, { timeout: 10000 });
+  await page.click('#kaboom-reset');
+  const t0 = await page.evaluate(() => window.softstep.app.sim.time());
+  await page.waitForFunction((t0) => window.softstep.app.sim.time() > t0 + 0.2, t0, { timeout: 10000 });
+  assert.equal(await page.evaluate(() => window.softstep.app.loop.errors), 0);
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});
+
+test('the diagnosis of a run edited mid-way replays from the edit, not from the start', async () => {
+  // box-good under euler is stable; ks 400 at t ≈ 1 s makes it explode. The checkpoint is the edit.
+  const page = await open(context, server.url, 'preset=box-good&method=euler');
+  await page.waitForFunction(() => window.softstep.app.sim.time() >= 1, null, { timeout: 30000 });
+  const editedAt = await page.evaluate(() => {
+    window.softstep.app.setParam({ stiffness: 400 });
+    return window.softstep.app.sim.time();
+  });
+  const d = await diagnosis(page);
+  assert.ok(Math.abs(d.replay.from - editedAt) < 0.05, `checkpoint ${d.replay.from}, edit at ${editedAt}`);
+  assert.equal(d.result.verdict, 'numerical-instability');
+  assert.equal(d.result.trials[0].exploded_at !== null, true, 'the replay explodes again at the step that exploded');
+  await page.close();
+});
