@@ -7,7 +7,10 @@
 // Debian Chromium against web/dist; screenshots under target/web-tests/verdict-*.png.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { open, screenshot, server, context, useBrowser } from './harness.mjs';
+import { execFileSync, spawnSync } from 'node:child_process';
+import { readFile, writeFile } from 'node:fs/promises';
+import { join } from 'node:path';
+import { open, screenshot, server, context, useBrowser, ROOT, SHOTS } from './harness.mjs';
 
 useBrowser();
 
@@ -148,4 +151,67 @@ test('the diagnosis of a run edited mid-way replays from the edit, not from the 
   assert.equal(d.result.verdict, 'numerical-instability');
   assert.equal(d.result.trials[0].exploded_at !== null, true, 'the replay explodes again at the step that exploded');
   await page.close();
+});
+
+// The page and the CLI must give the same verdict for the same scene, method and step. The page's
+// side is the frame loop's own call (sim.advance, fixed steps, frames of 0.1 s simulated) and the
+// panel it would show (Kaboom, failure, or none); the CLI's is `softstep run --json`. The table is
+// docs/verdicts.md (UPDATE_VERDICTS=1 rewrites it).
+const cli = process.env.SOFTSTEP_CLI;
+const VERDICT_SECONDS = 20;
+test('the page and `softstep run` give the same verdict for every file preset under euler, midpoint and rk4', { skip: cli ? false : 'SOFTSTEP_CLI not set (no CLI built)' }, async () => {
+  const page = await open(context, server.url, 'preset=drag');
+  await page.evaluate(() => (window.softstep.app.halted = true));
+  const scenes = execFileSync(cli, ['scenes'], { encoding: 'utf8' })
+    .match(/^Kept as files under scenes\/: (.*)$/m)[1]
+    .split(',')
+    .map((s) => s.trim());
+  const rows = [];
+  const disagree = [];
+  const verdict = (v) => (v.kind === 'stable' ? 'stable' : `${v.kind} at ${v.at.toFixed(2)} s (${v.reason})`);
+  for (const scene of scenes) {
+    for (const method of ['euler', 'midpoint', 'rk4']) {
+      const got = await page.evaluate(
+        ({ scene, method, seconds }) => {
+          const { Sim, stopped } = window.softstep.engine;
+          const sim = Sim.fromPreset(scene);
+          const dt = sim.maxStep();
+          sim.setMethod(method);
+          sim.setFixedStep(true);
+          sim.setTimeScale(1);
+          while (sim.time() < seconds - 1e-9 && !stopped(sim)) sim.advance(Math.min(0.1, seconds - sim.time()), 1000000);
+          const why = stopped(sim);
+          const r = { dt, v: { kind: 'stable' } };
+          if (why && 'explosion' in why) r.v = { kind: 'Kaboom', at: why.explosion.time, reason: why.explosion.reason.kind };
+          else if (why) r.v = { kind: 'failed', at: why.failure.time, reason: why.failure.kind };
+          sim.free();
+          return r;
+        },
+        { scene, method, seconds: VERDICT_SECONDS },
+      );
+      const out = spawnSync(cli, ['run', scene, '--integrator', method, '--dt', String(got.dt), '--duration', String(VERDICT_SECONDS), '--json'], { encoding: 'utf8' });
+      assert.ok(out.status === 0 || out.status === 3, `softstep run ${scene}: exit ${out.status}: ${out.stderr}`);
+      const r = JSON.parse(out.stdout);
+      const want = r.exploded
+        ? { kind: 'Kaboom', at: r.exploded_at, reason: r.explosion_reason.kind }
+        : r.failed
+          ? { kind: 'failed', at: r.failed_at, reason: 'failure' }
+          : { kind: 'stable' };
+      const same = got.v.kind === want.kind && (want.kind === 'stable' || Math.abs(got.v.at - want.at) <= 1.5 * got.dt);
+      if (!same) disagree.push(`${scene} ${method}: page ${verdict(got.v)} vs CLI ${verdict(want)}`);
+      rows.push(`| ${scene} | ${method} | ${got.dt} | ${verdict(got.v)} | ${verdict(want)} |`);
+    }
+  }
+  await page.close();
+  const table = ['| scene | method | step (s) | page | `softstep run` |', '|---|---|---|---|---|', ...rows].join('\n');
+  await writeFile(join(SHOTS, 'verdict-table.md'), table + '\n');
+  console.log(table);
+  assert.deepEqual(disagree, [], 'the page and the CLI disagree');
+  const doc = join(ROOT, 'docs', 'verdicts.md');
+  const text = await readFile(doc, 'utf8');
+  const start = text.indexOf('| scene | method |');
+  const end = text.indexOf('\n\n', start);
+  const current = text.slice(start, end === -1 ? undefined : end).trim();
+  if (process.env.UPDATE_VERDICTS === '1') await writeFile(doc, text.slice(0, start) + table + (end === -1 ? '\n' : text.slice(end)));
+  else assert.equal(current, table, 'docs/verdicts.md is out of date: run the web tests with UPDATE_VERDICTS=1');
 });

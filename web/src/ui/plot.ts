@@ -50,6 +50,7 @@ export class Plot {
   /** Marks the newest sample (it scrolls with the data, and goes when the data does). */
   mark(label: string): void {
     this.markers.push({ sample: this.pushed - 1, label });
+    this.draw();
   }
 
   /** Appends one sample to each series, in order (NaN leaves a gap). */
@@ -78,7 +79,7 @@ export class Plot {
         }
     ctx.font = '10px system-ui, sans-serif';
     // Markers first, under the curves: a dashed red line with its label.
-    for (const m of this.markers) {
+    this.markers.forEach((m, k) => {
       const x = w - (this.pushed - 1 - Math.max(m.sample, 0)) * (w / this.capacity);
       ctx.strokeStyle = '#ff4d4d';
       ctx.lineWidth = 1;
@@ -89,8 +90,9 @@ export class Plot {
       ctx.stroke();
       ctx.setLineDash([]);
       ctx.fillStyle = '#ff4d4d';
-      ctx.fillText(m.label, Math.max(0, x - ctx.measureText(m.label).width - 2), h - 16);
-    }
+      // Alternate rows, so two markers close together keep both labels readable.
+      ctx.fillText(m.label, Math.max(0, x - ctx.measureText(m.label).width - 2), h - 16 - 11 * (k % 2));
+    });
     ctx.fillStyle = '#9aa3b2';
     ctx.fillText(this.title, 4, 11);
     if (!Number.isFinite(lo)) return;

@@ -81,6 +81,9 @@ pub struct Report {
     pub failed_at: Option<f64>,
     /// Why the run stopped early: the detector's reason or the integrator's failure.
     pub reason: Option<String>,
+    /// The detector's reason as the engine types it (`{"kind": "energy-injection" | "overstretch"
+    /// | "non-finite", …}`, as the page's `explosionJson` has it), when the run exploded.
+    pub explosion_reason: Option<softstep::ExplosionReason>,
     pub energy: EnergyReport,
     /// Largest spring length over rest length seen at an audited state.
     pub largest_stretch_seen: f64,
@@ -212,6 +215,7 @@ pub fn report(
             softstep::world::Stop::Exploded(e) => e.reason.to_string(),
             softstep::world::Stop::Failed { error, .. } => error.to_string(),
         }),
+        explosion_reason: outcome.explosion().map(|e| e.reason.clone()),
         energy: EnergyReport {
             initial: audit.initial.total(),
             r#final: world.energy().total(),
