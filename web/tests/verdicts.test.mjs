@@ -215,3 +215,33 @@ test('the page and `softstep run` give the same verdict for every file preset un
   if (process.env.UPDATE_VERDICTS === '1') await writeFile(doc, text.slice(0, start) + table + (end === -1 ? '\n' : text.slice(end)));
   else assert.equal(current, table, 'docs/verdicts.md is out of date: run the web tests with UPDATE_VERDICTS=1');
 });
+
+test('reproduction 4: a user force of 1e200 held on a particle never kills the page, and the diagnosis does not blame the step', async () => {
+  const page = await open(context, server.url, 'preset=box-good&method=rk4');
+  await page.fill('#userForce', '1e200');
+  await page.dispatchEvent('#userForce', 'change');
+  // Keys reach the page from the view (a click on empty space there also clears the selection, so
+  // the particle is selected after it).
+  await page.mouse.click(5, 700);
+  await page.evaluate(() => window.softstep.app.sim.select(0, false));
+  await page.keyboard.down('ArrowRight');
+  const d = await diagnosis(page);
+  await page.keyboard.up('ArrowRight');
+  await screenshot(page, 'verdict-user-force');
+  const shown = await page.evaluate(() => ['kaboom-text', 'kaboom-diagnosis'].map((id) => document.getElementById(id).textContent));
+  for (const text of [...shown, await page.textContent('#status')]) {
+    assert.ok(!/null|undefined|NaN%|e\+\d/.test(text), `readable numbers: ${text}`);
+  }
+  // The replay has no held force: it runs clean, and the panel says the step is not to blame.
+  assert.equal(d.result.verdict, 'stable');
+  assert.match(shown[1], /did not explode/);
+  assert.deepEqual(await buttons(page), { halve: false, step: false, rk4: false, implicit: false, adaptive: false, stiffer: false, keep: false, reset: true }, 'a non-finite state cannot go on');
+  const frames = await page.evaluate(() => window.softstep.app.loop.frames);
+  await page.waitForFunction((f) => window.softstep.app.loop.frames > f + 10, frames, { timeout: 10000 });
+  await page.click('#kaboom-reset');
+  const t0 = await page.evaluate(() => window.softstep.app.sim.time());
+  await page.waitForFunction((t0) => window.softstep.app.sim.time() > t0 + 0.5, t0, { timeout: 10000 });
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.exploded()), false);
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});

@@ -104,7 +104,8 @@ export class StopPanel {
     if (!passed) for (const p of Object.values(app.plots)) p.mark('Kaboom');
     else for (const p of Object.values(app.plots)) p.mark('non-finite');
     for (const id of REMEDY_BUTTONS) $(id).hidden = true;
-    $('kaboom-keep').hidden = passed !== null;
+    // Only a finite state can go on (the engine refuses the rest).
+    $('kaboom-keep').hidden = passed !== null || e.reason.kind === 'non-finite';
     $('kaboom').hidden = false;
     this.diagnose(verdict.time);
   }
