@@ -186,3 +186,71 @@ test('lesson: an exception in a frame is shown, the loop goes on, and Reset reco
   assert.deepEqual(page.softstepErrors, []);
   await page.close();
 });
+
+test('lesson: after every kind of edit, switching scenes gives the new scene its own settings', async () => {
+  // Each edit the controls make, then another preset: it must run exactly as it does fresh.
+  const settings = (page) =>
+    page.evaluate(() => {
+      const s = window.softstep.app.sim;
+      const n = s.particleCount();
+      const masses = Array.from({ length: n }, (_, i) => s.mass(i));
+      return {
+        method: s.method(), maxStep: s.maxStep(), timeScale: s.timeScale(), fixedStep: s.fixedStep(), stepsPerFrame: s.stepsPerFrame(),
+        rtol: s.rtol(), atol: s.atol(), gravity: Array.from(s.gravity()), drag: s.drag(), restitution: s.restitution(), friction: s.friction(),
+        ks: s.springStiffness(), kd: s.springDamping(), springs: s.springCount(), masses, pinned: Array.from(s.pinnedMask()),
+      };
+    });
+  const fresh = (page, name) =>
+    page.evaluate((name) => {
+      const s = window.softstep.engine.Sim.fromPreset(name);
+      const n = s.particleCount();
+      const o = {
+        method: s.method(), maxStep: s.maxStep(), timeScale: s.timeScale(), fixedStep: s.fixedStep(), stepsPerFrame: s.stepsPerFrame(),
+        rtol: s.rtol(), atol: s.atol(), gravity: Array.from(s.gravity()), drag: s.drag(), restitution: s.restitution(), friction: s.friction(),
+        ks: s.springStiffness(), kd: s.springDamping(), springs: s.springCount(), masses: Array.from({ length: n }, (_, i) => s.mass(i)), pinned: Array.from(s.pinnedMask()),
+      };
+      s.free();
+      return o;
+    }, name);
+  const select = async (page) => {
+    await page.mouse.click(5, 700);
+    await page.evaluate(() => window.softstep.app.sim.select(0, false));
+  };
+  const edits = [
+    ['gravity x', (p) => setInput(p, 'gx', 0.3)],
+    ['gravity y', (p) => setInput(p, 'gy', -2)],
+    ['drag', (p) => setInput(p, 'drag', 0.5)],
+    ['restitution', (p) => setInput(p, 'restitution', 0.2)],
+    ['friction', (p) => setInput(p, 'friction', 0.7)],
+    ['ks', (p) => setInput(p, 'stiffness', 20)],
+    ['kd', (p) => setInput(p, 'damping', 1)],
+    ['max step', (p) => setInput(p, 'maxStep', 0.002)],
+    ['time scale', (p) => setInput(p, 'timeScale', 3)],
+    ['rtol', (p) => setInput(p, 'rtol', 1e-6)],
+    ['atol', (p) => setInput(p, 'atol', 1e-9)],
+    ['steps per frame', (p) => setInput(p, 'stepsPerFrame', 7)],
+    ['fixed step', (p) => p.check('#fixedStep')],
+    ['method', (p) => p.selectOption('#method', 'verlet')],
+    ['mass', async (p) => { await select(p); await setInput(p, 'mass', 5); await p.click('#setMass'); }],
+    ['pin', async (p) => { await select(p); await p.click('#pin'); }],
+    ['spring added', async (p) => { await p.evaluate(() => window.softstep.app.sim.connect(0, 6)); }],
+  ];
+  const page = await open(context, server.url, 'preset=box-good');
+  const want = await fresh(page, 'diamond');
+  const failures = [];
+  for (const [name, edit] of edits) {
+    await page.selectOption('#preset', 'box-good');
+    await page.waitForFunction(() => window.softstep.app.sim.name === 'box-good');
+    const before = JSON.stringify(await settings(page));
+    await edit(page);
+    if (JSON.stringify(await settings(page)) === before) failures.push(`${name}: the edit did not take`);
+    await page.selectOption('#preset', 'diamond');
+    await page.waitForFunction(() => window.softstep.app.sim.name === 'diamond');
+    const got = await settings(page);
+    if (JSON.stringify(got) !== JSON.stringify(want)) failures.push(`${name}: diamond runs ${JSON.stringify(got)}, its own is ${JSON.stringify(want)}`);
+    if (new URL(page.url()).search !== '?preset=diamond') failures.push(`${name}: the URL keeps ${page.url()}`);
+  }
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+  assert.deepEqual(failures, []);
+});
