@@ -782,3 +782,25 @@ test('an edit schedule gives the same verdict and bits in the page as `softstep 
   }
   await page.close();
 });
+
+test('a stalling page reads its real fps and says it is the page, not the simulation budget', async () => {
+  // Frames 9 s apart (the loop stopped, frames fed by hand): the fps reads about 0.1, and the notice
+  // blames the stall, never the step budget (box-bad needs a fraction of a millisecond a frame).
+  const page = await open(context, server.url, 'preset=box-bad');
+  const got = await page.evaluate(() => {
+    const { app } = window.softstep;
+    app.halted = true;
+    let now = performance.now();
+    for (let k = 0; k < 6; k++) app.loop.frame((now += 9000));
+    app.status();
+    return { fps: app.fps, stalled: app.loop.stalled, realTime: app.realTime, text: document.getElementById('slow').textContent, hidden: document.getElementById('slow').hidden };
+  });
+  await screenshot(page, 'stall-notice');
+  assert.ok(got.fps > 0.09 && got.fps < 0.13, `fps ${got.fps}`);
+  assert.equal(got.hidden, false);
+  assert.match(got.text, /the page itself is stalling/);
+  assert.doesNotMatch(got.text, /budget/);
+  assert.ok(got.realTime > 0.95, `the budget's factor stays 1: ${got.realTime}`);
+  assert.ok(got.stalled > 0.95, `${got.stalled}`);
+  await page.close();
+});

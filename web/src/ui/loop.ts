@@ -18,6 +18,10 @@ export class FrameLoop {
   msPerStep = 0.01;
   /** Simulated over requested time, smoothed: < 1 when the budget cuts frames short. */
   realTime = 1;
+  /** Wall time the page lost to its own stalls (frames longer than MAX_FRAME_SECONDS, whose excess
+   *  is dropped, not simulated), as a fraction of wall time, smoothed like the fps: the other
+   *  reason simulated time can fall behind, not the step budget's doing. */
+  stalled = 0;
   fps = 60;
   /** Simulation ms a frame, smoothed. */
   simMs = 0;
@@ -84,7 +88,10 @@ export class FrameLoop {
     this.lastFrame = now;
     // Smoothed over about half a second of wall time, so one 9 s frame reads as ~0.1 fps.
     const weight = 1 - Math.exp(-wall / 0.5);
-    if (wall > 0) this.fps += weight * (1 / wall - this.fps);
+    if (wall > 0) {
+      this.fps += weight * (1 / wall - this.fps);
+      this.stalled += weight * ((wall - dt) / wall - this.stalled);
+    }
     app.input.applyKeys();
     const steps: number[] = [];
     const simulated: number[] = [];

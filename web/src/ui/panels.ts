@@ -175,6 +175,13 @@ export class Panels {
     if (app.running && app.loop.realTime < 0.95) {
       slow.hidden = false;
       slow.textContent = `running at ${fixed(app.loop.realTime, 1)}× real time (the simulation budget is ${app.loop.budgetMs()} ms a frame)`;
+    } else if (app.running && app.loop.stalled > 0.05) {
+      // The page itself is stalling (a busy tab, a slow machine): its frames are longer than the
+      // simulation may catch up on, so simulated time falls behind by the stalled share.
+      slow.hidden = false;
+      slow.textContent =
+        `running at ${fixed(1 - app.loop.stalled, 2)}× real time: the page itself is stalling ` +
+        `(${fixed(app.loop.fps, 1)} fps; the simulation takes ${fixed(app.loop.simMs, 2)} ms a frame)`;
     } else {
       slow.hidden = true;
     }
