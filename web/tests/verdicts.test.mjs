@@ -245,3 +245,20 @@ test('reproduction 4: a user force of 1e200 held on a particle never kills the p
   assert.deepEqual(page.softstepErrors, []);
   await page.close();
 });
+
+test('a long diagnosis counts its seconds while the page draws, and the user can stop it', async () => {
+  // cloth-32 with springs of 0.01 N/m tears apart at any step: the halvings down to h/256 take a
+  // while.
+  const page = await open(context, server.url, 'preset=cloth-32&stiffness=0.01');
+  await page.waitForSelector('#kaboom-stop-diagnosis:not([hidden])', { timeout: 60000 });
+  await page.waitForFunction(() => /\d+ s so far/.test(document.getElementById('kaboom-diagnosis').textContent), null, { timeout: 20000 });
+  const frames = await page.evaluate(() => window.softstep.app.loop.frames);
+  await page.waitForFunction((f) => window.softstep.app.loop.frames > f + 10, frames, { timeout: 10000 });
+  await page.click('#kaboom-stop-diagnosis');
+  assert.match(await page.textContent('#kaboom-diagnosis'), /Diagnosis stopped/);
+  assert.equal(await page.isHidden('#kaboom-stop-diagnosis'), true);
+  await page.click('#kaboom-reset');
+  assert.equal(await page.isHidden('#kaboom'), true);
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});

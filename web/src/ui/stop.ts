@@ -78,6 +78,7 @@ export class StopPanel {
     $('kaboom').hidden = true;
     $('failure').hidden = true;
     this.diagnoser.cancel();
+    $('kaboom-stop-diagnosis').hidden = true;
     this.blowing = false;
   }
 
@@ -121,16 +122,30 @@ export class StopPanel {
       `Diagnosing: the engine replays this run from its checkpoint at t = ${fixed(r.from, 2)} s for ${fixed(r.duration, 1)} s at h, h/2, h/4 … ` +
       'and tries other methods and stiffer springs, in the background.';
     const current = this.diagnosis;
+    const started = performance.now();
+    const lead = $('kaboom-diagnosis').textContent;
+    // The page keeps drawing meanwhile; the panel counts the seconds, and the user may stop it.
+    const tick = window.setInterval(() => {
+      if (this.diagnosis !== current || !this.diagnoser.busy()) return window.clearInterval(tick);
+      $('kaboom-diagnosis').textContent = `${lead} ${fixed((performance.now() - started) / 1000, 0)} s so far.`;
+    }, 1000);
+    $('kaboom-stop-diagnosis').hidden = false;
+    const done = () => {
+      window.clearInterval(tick);
+      $('kaboom-stop-diagnosis').hidden = true;
+    };
     this.diagnoser
       .run(sim, r)
       .then((d) => {
         if (this.diagnosis !== current || app.generation !== generation) return;
+        done();
         current.result = d;
         $('kaboom-diagnosis').textContent = verdictText(d, r);
         this.offer(d);
       })
       .catch((err) => {
         if (this.diagnosis !== current || app.generation !== generation) return;
+        done();
         current.error = message(err);
         $('kaboom-diagnosis').textContent = `The diagnosis could not run: ${current.error}.`;
       });
@@ -202,6 +217,7 @@ export class StopPanel {
     if (!app.sim.keepGoing()) return;
     $('kaboom').hidden = true;
     this.diagnoser.cancel();
+    $('kaboom-stop-diagnosis').hidden = true;
     this.blowing = true;
     app.running = true;
     app.panels.sync();
@@ -239,6 +255,14 @@ export class StopPanel {
       }),
     );
     $('kaboom-keep').addEventListener('click', () => this.keepGoing());
+    $('kaboom-stop-diagnosis').addEventListener('click', () => {
+      this.diagnoser.cancel();
+      $('kaboom-stop-diagnosis').hidden = true;
+      if (this.diagnosis && !this.diagnosis.result) {
+        this.diagnosis.error = 'stopped by the user';
+        $('kaboom-diagnosis').textContent = 'Diagnosis stopped: no remedy is proven. Reset, or keep going.';
+      }
+    });
     $('kaboom-reset').addEventListener('click', () => app.reset());
     // A failed integrator resumes from its last good state, which it kept.
     const resume = (change: () => Partial<Params>) => () => {
