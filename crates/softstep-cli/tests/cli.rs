@@ -395,3 +395,28 @@ fn an_edit_schedule_is_booked_as_edit_work_not_flagged_as_an_explosion() {
     assert_eq!(code, Some(3), "{r}");
     assert_eq!(r["exploded"], true);
 }
+
+#[test]
+fn diagnose_predict_names_every_methods_largest_stable_step_without_running() {
+    let o = softstep(&["diagnose", "gona-blow", "--predict", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = json(&o);
+    assert_eq!(r["dt"], 0.01, "the scene's own step");
+    let euler = r["methods"].as_array().unwrap().iter().find(|m| m["method"] == "euler").unwrap();
+    let h = euler["largest_stable_step"].as_f64().unwrap();
+    // Measured by `diagnose` (halve the step, then bisect): ≈ 5.98e-3 s.
+    assert!(h > 0.8 * 5.98e-3 && h < 1.2 * 5.98e-3, "{euler}");
+    let text = stdout(&softstep(&["diagnose", "pendulum", "--predict"]));
+    assert!(text.contains("stiffest mode ω = 7.0711e0 rad/s"), "{text}");
+    assert!(
+        text.lines().any(|l| l.trim_start().starts_with("euler") && l.contains("unstable at every step")),
+        "{text}"
+    );
+    assert!(
+        text.lines()
+            .any(|l| l.trim_start().starts_with("implicit-euler") && l.contains("stable at every step")),
+        "{text}"
+    );
+    // Without --predict the diagnosis still needs its three flags.
+    assert_eq!(softstep(&["diagnose", "gona-blow", "--dt", "0.01"]).status.code(), Some(2));
+}

@@ -3,6 +3,7 @@
 use std::process::ExitCode;
 
 use softstep::lab::diagnose::{diagnose, Action, Verdict};
+use softstep::lab::predict::{predict as predict_methods, stiffest_mode};
 use softstep::Method;
 
 use crate::error::{positive_seconds, CliResult};
@@ -15,14 +16,18 @@ pub struct Args {
     /// Scene file or preset name.
     pub scene: String,
     /// Integrator to diagnose.
-    #[arg(long)]
-    pub integrator: Method,
-    /// Step size in seconds.
-    #[arg(long, value_parser = positive_seconds)]
-    pub dt: f64,
+    #[arg(long, required_unless_present = "predict")]
+    pub integrator: Option<Method>,
+    /// Step size in seconds (with --predict alone: default the scene's own step).
+    #[arg(long, value_parser = positive_seconds, required_unless_present = "predict")]
+    pub dt: Option<f64>,
     /// Simulated seconds per trial run.
-    #[arg(long, value_parser = positive_seconds)]
-    pub duration: f64,
+    #[arg(long, value_parser = positive_seconds, required_unless_present = "predict")]
+    pub duration: Option<f64>,
+    /// Predict instead: the scene's stiffest mode (linearised at its start, Lanczos) and every
+    /// method's largest stable step on it, without running the scene.
+    #[arg(long)]
+    pub predict: bool,
     /// Print one JSON report.
     #[arg(long)]
     pub json: bool,
@@ -31,7 +36,13 @@ pub struct Args {
 /// Runs the command.
 pub fn main(args: Args) -> CliResult {
     let loaded = load::scene(&args.scene)?;
-    let d = diagnose(&loaded.scene, &loaded.origin, args.integrator, args.dt, args.duration)?;
+    if args.predict {
+        return predict(&loaded, args.dt, args.json);
+    }
+    let (Some(integrator), Some(dt), Some(duration)) = (args.integrator, args.dt, args.duration) else {
+        unreachable!("clap requires --integrator, --dt and --duration without --predict")
+    };
+    let d = diagnose(&loaded.scene, &loaded.origin, integrator, dt, duration)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&d).expect("diagnosis serialises"));
     } else {
@@ -81,6 +92,40 @@ pub fn main(args: Args) -> CliResult {
                 println!("remedy: {what} — ran clean for {} s", d.duration);
             }
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--predict`: the stiffest mode and each method's predicted largest stable step.
+fn predict(loaded: &load::Loaded, dt: Option<f64>, json: bool) -> CliResult {
+    let world = loaded.scene.world(&loaded.origin)?;
+    let h = dt.unwrap_or(world.step_control().max_step);
+    let mode = stiffest_mode(world.model(), &world.external, world.state());
+    let predictions = predict_methods(mode, h);
+    if json {
+        let report = serde_json::json!({ "scene": loaded.scene.name, "dt": h, "stiffest_mode": mode, "methods": predictions });
+        println!("{}", serde_json::to_string_pretty(&report).expect("a prediction serialises"));
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "{}: stiffest mode ω = {:.4e} rad/s, damping ratio ζ = {:.3e} ({} Lanczos steps); at dt = {h}:",
+        loaded.scene.name, mode.omega, mode.zeta, mode.lanczos_steps
+    );
+    for p in &predictions {
+        let limit = match p.largest_stable_step {
+            None => "stable at every step".to_string(),
+            Some(0.0) => "unstable at every step".to_string(),
+            Some(s) if p.method.is_adaptive() => format!("largest stable step {s:.4e} s (formula)"),
+            Some(s) => format!("largest stable step {s:.4e} s"),
+        };
+        let verdict =
+            if p.largest_stable_step.is_some_and(|s| h > s) { "  ← explodes at this step" } else { "" };
+        println!(
+            "  {:<24} {limit:<46} keeps {:.4e} of the stiffest mode per second (exact {:.4e}){verdict}",
+            p.method.name(),
+            p.amplitude_per_second,
+            p.exact_amplitude_per_second
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -7,10 +7,13 @@
 //! - [`mod@convergence`]: error at a final time against the step, and the fitted order;
 //! - [`mod@diagnose`]: the column's "halve the step" test and its verdict;
 //! - [`stability`]: the largest stable step on a linear test problem, by bisection;
+//! - [`predict`]: the largest stable step of every method on a scene, before running it, from the
+//!   scene's stiffest mode;
 //! - [`work_precision`]: error against right-hand-side evaluations.
 
 pub mod convergence;
 pub mod diagnose;
+pub mod predict;
 pub mod problems;
 pub mod stability;
 pub mod work_precision;
