@@ -262,3 +262,27 @@ test('a long diagnosis counts its seconds while the page draws, and the user can
   assert.deepEqual(page.softstepErrors, []);
   await page.close();
 });
+
+test('the ωh meter predicts the explosion before it happens and follows the method and step', async () => {
+  const page = await open(context, server.url, 'preset=gona-blow');
+  const read = () => page.evaluate(() => ({ text: document.getElementById('omega-h-text').textContent, value: document.getElementById('omega-h-meter').value }));
+  let m = await read();
+  await screenshot(page, 'verdict-omega-h');
+  assert.match(m.text, /euler explodes above h = 0\.005\d* s — this step is 1\.\d+× too large/);
+  assert.ok(m.value > 1, `${m.value}`);
+  await page.fill('#maxStep', '0.005');
+  await page.press('#maxStep', 'Enter');
+  m = await read();
+  assert.match(m.text, /euler is stable below h = 0\.005\d* s/);
+  await page.selectOption('#method', 'rk4');
+  m = await read();
+  assert.match(m.text, /rk4 is stable below h = 0\.26\d* s/);
+  await page.selectOption('#method', 'implicit-euler');
+  assert.match((await read()).text, /implicit-euler is stable at every step; it keeps/);
+  await page.selectOption('#preset', 'pendulum');
+  await page.waitForFunction(() => window.softstep.app.sim.name === 'pendulum');
+  await page.selectOption('#method', 'euler');
+  assert.match((await read()).text, /euler is unstable on it at every step/);
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});

@@ -8,6 +8,7 @@
 //! a worker (a second `Sim` made from `checkpointSceneJson`), so it keeps drawing meanwhile.
 
 use softstep::lab::diagnose::diagnose;
+use softstep::lab::predict::{predict, stiffest_mode};
 use softstep::Scene;
 use wasm_bindgen::prelude::*;
 
@@ -28,6 +29,17 @@ impl Sim {
         let d = diagnose(&scene, "the present state", self.world.method(), dt, duration)
             .map_err(|e| e.to_string())?;
         Ok(serde_json::to_string(&d).expect("a diagnosis serialises"))
+    }
+
+    /// The stability predictor at the present state ([`softstep::lab::predict`], `softstep
+    /// diagnose --predict`): `{"stiffest_mode": {"omega", "zeta", "lanczos_steps"}, "methods":
+    /// [{"method", "largest_stable_step" (null: stable at every step, 0: at none),
+    /// "amplitude_per_second", "exact_amplitude_per_second"}]}` at step `dt`. About 60 force
+    /// Jacobian products: cheap enough for every edit, not for every frame of a large scene.
+    #[wasm_bindgen(js_name = predictJson)]
+    pub fn predict_json(&self, dt: f64) -> String {
+        let mode = stiffest_mode(self.world.model(), &self.world.external, self.world.state());
+        serde_json::json!({ "stiffest_mode": mode, "methods": predict(mode, dt) }).to_string()
     }
 
     /// Simulated time of the last good checkpoint, s.
@@ -94,6 +106,16 @@ mod tests {
         sim.clear_explosion();
         sim.run(exploded_at + 5.0, 0.005);
         assert!(!sim.exploded(), "the halved step holds from the checkpoint");
+    }
+
+    #[test]
+    fn the_page_predicts_with_the_engines_predictor() {
+        let sim = Sim::from_preset("gona-blow").unwrap();
+        let p: serde_json::Value = serde_json::from_str(&sim.predict_json(0.01)).unwrap();
+        let euler = p["methods"].as_array().unwrap().iter().find(|m| m["method"] == "euler").unwrap();
+        let h = euler["largest_stable_step"].as_f64().unwrap();
+        assert!(h > 0.004 && h < 0.007, "{euler}");
+        assert!(p["stiffest_mode"]["omega"].as_f64().unwrap() > 10.0);
     }
 
     #[test]

@@ -98,3 +98,22 @@ export class Diagnoser {
     return this.worker !== null;
   }
 }
+
+/** The stability predictor's word on one method (the engine's `Prediction`). */
+export interface Prediction {
+  method: string;
+  /** Largest stable step, s: null when stable at every step, 0 when at none. */
+  largest_stable_step: number | null;
+  amplitude_per_second: number;
+  exact_amplitude_per_second: number;
+}
+
+export interface Predicted {
+  stiffest_mode: { omega: number; zeta: number; lanczos_steps: number };
+  methods: Prediction[];
+}
+
+/** The predictor at the sim's present state and step (`Sim.predictJson`). */
+export function predicted(sim: Sim): Predicted {
+  return JSON.parse(sim.predictJson(sim.maxStep())) as Predicted;
+}

@@ -19,8 +19,9 @@ export class FrameLoop {
   /** Simulated over requested time, smoothed: < 1 when the budget cuts frames short. */
   realTime = 1;
   /** Wall time the page lost to its own stalls (frames longer than MAX_FRAME_SECONDS, whose excess
-   *  is dropped, not simulated), as a fraction of wall time, smoothed like the fps: the other
-   *  reason simulated time can fall behind, not the step budget's doing. */
+   *  is dropped, not simulated), as a fraction of wall time, smoothed over about 2 s (a single
+   *  slow frame — a shader compiling, a tab switch — is not a stalling page): the other reason
+   *  simulated time can fall behind, not the step budget's doing. */
   stalled = 0;
   fps = 60;
   /** Simulation ms a frame, smoothed. */
@@ -90,7 +91,7 @@ export class FrameLoop {
     const weight = 1 - Math.exp(-wall / 0.5);
     if (wall > 0) {
       this.fps += weight * (1 / wall - this.fps);
-      this.stalled += weight * ((wall - dt) / wall - this.stalled);
+      this.stalled += (1 - Math.exp(-wall / 2)) * ((wall - dt) / wall - this.stalled);
     }
     app.input.applyKeys();
     const steps: number[] = [];

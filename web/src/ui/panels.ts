@@ -2,6 +2,7 @@
 // the plots. Every control shows the sim's own value and sets it through the engine (a refused
 // value shows the engine's message); menus come from the engine (methods(), presetMenu()).
 import { energy, explosion, failure, methodInfo, methods, presetMenu, stats } from '../engine';
+import { predicted } from '../engine/diagnose';
 import { DEFAULT_USER_FORCE, stepsPerFrame } from '../engine/params';
 import type { App } from './app';
 import { $, fixed, num } from './dom';
@@ -76,11 +77,43 @@ export class Panels {
     } else {
       el.textContent = '';
     }
+    this.omegaH();
     set('userForce', app.params.userForce ?? DEFAULT_USER_FORCE);
     $<HTMLInputElement>('compare').checked = app.runs.length > 1;
     $<HTMLInputElement>('keep-settings').checked = !!app.params.keep;
     $('run').textContent = app.running ? 'Pause' : 'Run';
     $('scene-info').textContent = `${s.name}: ${s.particleCount()} particles, ${s.springCount()} springs`;
+  }
+
+  /** The ωh meter: the step against the method's largest stable step on the scene's stiffest mode
+   *  (the engine's predictor, at the present state), refreshed with every setting and edit. */
+  omegaH(): void {
+    const s = this.app.sim;
+    const h = s.maxStep();
+    const p = predicted(s);
+    const { omega, zeta } = p.stiffest_mode;
+    const me = p.methods.find((m) => m.method === s.method());
+    const meter = $<HTMLMeterElement>('omega-h-meter');
+    const mode = `stiffest mode ω = ${num(omega, 3)} rad/s (ζ ${num(zeta, 2)}), h·ω = ${num(h * omega, 3)}`;
+    let text: string;
+    if (!me || omega === 0) {
+      meter.value = 0;
+      text = 'no stiff mode: any step is stable';
+    } else if (me.largest_stable_step === null) {
+      meter.value = 0;
+      text = `${mode}: ${me.method} is stable at every step; it keeps ${num(me.amplitude_per_second, 3)} of that mode a second (exactly ${num(me.exact_amplitude_per_second, 3)})`;
+    } else if (me.largest_stable_step === 0) {
+      meter.value = 2;
+      text = `${mode}: ${me.method} is unstable on it at every step (it grows ${num(me.amplitude_per_second, 3)}× a second)`;
+    } else {
+      const ratio = h / me.largest_stable_step;
+      meter.value = Math.min(2, ratio);
+      text =
+        ratio > 1
+          ? `${mode}: ${me.method} explodes above h = ${num(me.largest_stable_step, 3)} s — this step is ${num(ratio, 2)}× too large`
+          : `${mode}: ${me.method} is stable below h = ${num(me.largest_stable_step, 3)} s (${num(1 / ratio, 2)}× headroom)`;
+    }
+    $('omega-h-text').textContent = text;
   }
 
   private bind(): void {
@@ -175,7 +208,7 @@ export class Panels {
     if (app.running && app.loop.realTime < 0.95) {
       slow.hidden = false;
       slow.textContent = `running at ${fixed(app.loop.realTime, 1)}× real time (the simulation budget is ${app.loop.budgetMs()} ms a frame)`;
-    } else if (app.running && app.loop.stalled > 0.05) {
+    } else if (app.running && app.loop.stalled > 0.25) {
       // The page itself is stalling (a busy tab, a slow machine): its frames are longer than the
       // simulation may catch up on, so simulated time falls behind by the stalled share.
       slow.hidden = false;
