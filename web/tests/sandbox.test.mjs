@@ -804,3 +804,19 @@ test('a stalling page reads its real fps and says it is the page, not the simula
   assert.ok(got.stalled > 0.95, `${got.stalled}`);
   await page.close();
 });
+
+test('Enter on a focused button presses that button and does not also connect the selection', async () => {
+  const page = await open(context, server.url, 'preset=box-bad');
+  await page.evaluate(() => {
+    const s = window.softstep.app.sim;
+    s.select(0, false);
+    s.select(3, true);
+  });
+  const springs = await page.evaluate(() => window.softstep.app.sim.springCount());
+  await page.focus('#pin');
+  await page.keyboard.press('Enter');
+  const after = await page.evaluate(() => ({ springs: window.softstep.app.sim.springCount(), pinned: window.softstep.app.sim.isPinned(0) }));
+  assert.deepEqual(after, { springs, pinned: true }, 'the Pin button pinned, and no spring was added');
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});

@@ -126,6 +126,8 @@ export class Input {
     window.addEventListener('keydown', (e) => {
       const t = e.target as HTMLElement;
       if (t && (t.tagName === 'INPUT' || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA')) return;
+      // Enter on a focused button presses that button, nothing else.
+      if (t && t.tagName === 'BUTTON' && e.key === 'Enter') return;
       if (PUSH_KEYS.includes(e.key)) {
         this.keys.add(e.key);
         e.preventDefault();
