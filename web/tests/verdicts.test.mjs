@@ -96,6 +96,15 @@ test('reproduction 5: "Keep going" lets it blow past the verdict, marks the plot
   await openVariant(page, 'gona-blow-2', { environment: { box: null }, simulation: { integrator: 'euler' } }, 'no-walls.json');
   await page.waitForSelector('#kaboom:not([hidden])', { timeout: 60000 });
   const at = await page.evaluate(() => window.softstep.app.sim.time());
+  const camera = () =>
+    page.evaluate(() => {
+      const { camera, controls } = window.softstep.app.view;
+      const x = window.softstep.engine.positions(window.softstep.app.sim);
+      let lo = Infinity;
+      for (let i = 1; i < x.length; i += 3) lo = Math.min(lo, x[i]);
+      return { t: controls.target.toArray(), d: camera.position.distanceTo(controls.target), lowest: lo };
+    });
+  const c0 = await camera();
   await page.click('#kaboom-keep');
   const after = await page.evaluate(() => ({
     running: window.softstep.app.running,
@@ -105,6 +114,15 @@ test('reproduction 5: "Keep going" lets it blow past the verdict, marks the plot
   assert.deepEqual(after, { running: true, hidden: true, markers: ['Kaboom'] });
   await page.waitForFunction((at) => window.softstep.app.sim.time() > at + 0.5, at, { timeout: 30000 });
   await screenshot(page, 'verdict-keep-going');
+  await page.waitForFunction((y) => {
+    const x = window.softstep.engine.positions(window.softstep.app.sim);
+    for (let i = 1; i < x.length; i += 3) if (x[i] < y - 20) return true;
+    return false;
+  }, c0.lowest, { timeout: 30000 });
+  const c1 = await camera();
+  // The body falls away with nothing to stop it: the camera goes with it and backs off to keep it in sight.
+  assert.ok(c1.t[1] < c0.t[1] - 5, `the camera follows the falling body: target y ${c0.t[1]} → ${c1.t[1]}`);
+  assert.ok(c1.d >= c0.d, `the camera never closes in: ${c0.d} → ${c1.d}`);
   // On, at many steps a frame so the overflow comes soon. The next stop must be the non-finite one
   // (no second Kaboom for the energy or the stretch the verdict already named).
   await page.evaluate(() => window.softstep.app.setParam({ stepsPerFrame: 2000 }));
