@@ -820,3 +820,34 @@ test('Enter on a focused button presses that button and does not also connect th
   assert.deepEqual(page.softstepErrors, []);
   await page.close();
 });
+
+test('keyboard shortcuts: Space, S, R, 1–9 and H act on the view, never while a text field has the focus', async () => {
+  const page = await open(context, server.url, 'preset=box-good');
+  await page.mouse.click(5, 700);
+  const state = () => page.evaluate(() => ({ running: window.softstep.app.running, method: window.softstep.app.sim.method(), steps: window.softstep.app.sim.steps(), help: !document.getElementById('help').hidden }));
+  await page.keyboard.press(' ');
+  assert.equal((await state()).running, false, 'Space pauses');
+  const before = (await state()).steps;
+  await page.keyboard.press('s');
+  assert.equal((await state()).steps, before + 1, 'S takes one step');
+  const list = await page.evaluate(() => window.softstep.engine.methods());
+  await page.keyboard.press('6');
+  assert.equal((await state()).method, list[5], '6 picks the sixth integrator');
+  await page.keyboard.press('h');
+  assert.equal((await state()).help, true, 'H opens the help');
+  await screenshot(page, 'help');
+  assert.match(await page.textContent('#help'), /Space.*run \/ pause/s);
+  await page.keyboard.press('Escape');
+  assert.equal((await state()).help, false, 'Esc closes it');
+  // In a text field the keys are the field's.
+  await page.focus('#maxStep');
+  await page.keyboard.press('1');
+  await page.keyboard.press(' ');
+  assert.equal((await state()).method, list[5], 'typing a digit in a field picks no integrator');
+  assert.equal((await state()).running, false, 'a space in a field does not run');
+  await page.mouse.click(5, 700);
+  await page.keyboard.press('r');
+  assert.equal((await state()).method, await page.evaluate(() => { const s = window.softstep.engine.Sim.fromPreset('box-good'); const m = s.method(); s.free(); return m; }), 'R resets to the scene\'s own integrator');
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});

@@ -1,9 +1,10 @@
 // Touching the world: the mouse (click selects, shift-click adds, dragging a particle pulls it
 // with the mouse spring in the view plane; empty space is the camera's), the keys (arrows and
-// Home/End push the selection with the user force, Enter connects) and the selection's buttons
-// (mass, pin, unpin, connect). Every action goes to every run, so compare mode stays in step.
+// Home/End push the selection with the user force, Enter connects; Space, S, R, 1–9, C and H/?
+// are the shortcuts the help overlay lists) and the selection's buttons (mass, pin, unpin,
+// connect). Every action goes to every run, so compare mode stays in step.
 import * as THREE from 'three';
-import { positions } from '../engine';
+import { methods, positions } from '../engine';
 import { DEFAULT_USER_FORCE } from '../engine/params';
 import type { App } from './app';
 import { $, message } from './dom';
@@ -122,7 +123,51 @@ export class Input {
     canvas.addEventListener('pointercancel', up);
   }
 
+  /** The page's shortcuts (the help overlay lists them); true when `key` was one. */
+  private shortcut(key: string, target: HTMLElement | null): boolean {
+    const app = this.app;
+    const click = (id: string) => document.getElementById(id)?.click();
+    switch (key) {
+      case ' ':
+        // Space on a focused button presses that button.
+        if (target?.tagName === 'BUTTON') return false;
+        click('run');
+        return true;
+      case 's':
+      case 'S':
+        click('step');
+        return true;
+      case 'r':
+      case 'R':
+        app.reset();
+        return true;
+      case 'c':
+      case 'C':
+        click('compare');
+        return true;
+      case 'h':
+      case 'H':
+      case '?':
+        toggleHelp();
+        return true;
+      case 'Escape':
+        toggleHelp(false);
+        return true;
+    }
+    if (/^[1-9]$/.test(key)) {
+      const m = methods()[Number(key) - 1];
+      if (m && app.runs.length === 1) {
+        app.setParam({ method: m });
+        app.plots.energy.clear();
+      }
+      return true;
+    }
+    return false;
+  }
+
   private bindKeys(): void {
+    document.getElementById('help-open')?.addEventListener('click', () => toggleHelp());
+    document.getElementById('help-close')?.addEventListener('click', () => toggleHelp(false));
     window.addEventListener('keydown', (e) => {
       const t = e.target as HTMLElement;
       if (t && (t.tagName === 'INPUT' || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA')) return;
@@ -134,9 +179,17 @@ export class Input {
       } else if (e.key === 'Enter') {
         e.preventDefault();
         this.connect();
+      } else if (!e.ctrlKey && !e.metaKey && !e.altKey && this.shortcut(e.key, t)) {
+        e.preventDefault();
       }
     });
     window.addEventListener('keyup', (e) => this.keys.delete(e.key));
     window.addEventListener('blur', () => this.keys.clear());
   }
+}
+
+/** Shows the help overlay (or hides it, or flips it when `show` is not given). */
+function toggleHelp(show?: boolean): void {
+  const help = document.getElementById('help');
+  if (help) help.hidden = show === undefined ? !help.hidden : !show;
 }
