@@ -46,9 +46,11 @@ bench:
 bench-web: setup
 	scripts/bench-web.sh
 
-## bench-lab: dormand-prince against SciPy's RK45 on the Brusselator
+## bench-lab: dormand-prince against SciPy's RK45 on the Brusselator; radau5 against SciPy's Radau
+## on Robertson, Van der Pol (mu = 1e6), HIRES and the Brusselator line (SciPy in target/bench-venv)
 bench-lab:
 	python3 scripts/bench-brusselator.py
+	python3 scripts/bench-stiff.py
 
 ## scenes: rewrite scenes/*.json from the built-in presets
 scenes:

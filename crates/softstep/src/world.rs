@@ -112,6 +112,10 @@ pub struct Stats {
     pub rejected_steps: u64,
     /// Inner solver iterations (implicit methods).
     pub solver_iterations: u64,
+    /// Jacobians evaluated (radau5).
+    pub jacobians: u64,
+    /// LU factorisations (radau5).
+    pub factorizations: u64,
     /// Smallest integrator step taken, s.
     pub smallest_step_taken: f64,
     /// Largest integrator step taken, s.
@@ -527,6 +531,8 @@ impl World {
         self.stats.rejected_steps += report.rejected as u64;
         self.stats.accepted_steps += 1;
         self.stats.solver_iterations += report.solver_iterations as u64;
+        self.stats.jacobians += report.jacobians as u64;
+        self.stats.factorizations += report.factorizations as u64;
         Ok(report)
     }
 

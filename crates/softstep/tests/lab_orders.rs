@@ -45,6 +45,16 @@ fn dormand_prince_converges_at_order_5() {
 }
 
 #[test]
+fn radau5_converges_at_order_5_with_a_force_jacobian_and_by_differences() {
+    // Duffing offers force Jacobians (radau5 assembles J from them); the Brusselator offers
+    // none (radau5 differences f).
+    assert_order(Method::Radau5, &steps(1, 4), 5.0);
+    let y0 = softstep::lab::Brusselator::Y0;
+    let (p, errs) = slope(&mut softstep::lab::Brusselator, Method::Radau5, &y0, 2.0, &steps(2, 5));
+    assert!((p - 5.0).abs() <= 0.15, "radau5 on the Brusselator: slope {p:.3} ({errs:?})");
+}
+
+#[test]
 fn adams_bashforth_moulton_converges_at_order_4() {
     assert_order(Method::AdamsBashforthMoulton, &steps(4, 8), 4.0);
 }
@@ -98,6 +108,9 @@ fn implicit_methods_converge_at_their_order_on_a_spring_chain() {
     assert!((p2 - 2.0).abs() <= 0.15, "implicit-midpoint slope {p2:.3} ({e2:?})");
     let (p4, e4) = slope(&mut sys, Method::AdamsBashforthMoulton, state.y(), 1.0, &steps(5, 9));
     assert!((p4 - 4.0).abs() <= 0.15, "adams-bashforth-moulton slope {p4:.3} ({e4:?})");
+    // radau5 with the Jacobian assembled from the spring Jacobians (pinned particle included).
+    let (p5, e5) = slope(&mut sys, Method::Radau5, state.y(), 1.0, &steps(3, 6));
+    assert!((p5 - 5.0).abs() <= 0.15, "radau5 slope {p5:.3} ({e5:?})");
 }
 
 #[test]

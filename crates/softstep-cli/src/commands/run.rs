@@ -69,8 +69,12 @@ pub struct Report {
     /// Smallest and largest integrator step taken, s.
     pub smallest_step_taken: f64,
     pub largest_step_taken: f64,
-    /// Inner linear-solver (conjugate-gradient) iterations of the implicit methods.
+    /// Inner solver iterations of the implicit methods (conjugate-gradient iterations; radau5:
+    /// Newton iterations).
     pub solver_iterations: u64,
+    /// Jacobians evaluated and LU factorisations (radau5; 0 for the other methods).
+    pub jacobians: u64,
+    pub factorizations: u64,
     pub force_evaluations: u64,
     pub contacts: u64,
     pub exploded: bool,
@@ -202,6 +206,8 @@ pub fn report(
         smallest_step_taken: if stats.accepted_steps > 0 { stats.smallest_step_taken } else { 0.0 },
         largest_step_taken: stats.largest_step_taken,
         solver_iterations: stats.solver_iterations,
+        jacobians: stats.jacobians,
+        factorizations: stats.factorizations,
         force_evaluations: stats.force_evaluations,
         contacts: stats.contacts,
         exploded: outcome.explosion().is_some(),
@@ -239,6 +245,9 @@ fn print_summary(r: &Report) {
         "integrator steps: {} accepted, {} rejected, step range {:.3e} .. {:.3e} s; {} solver iterations",
         r.accepted_steps, r.rejected_steps, r.smallest_step_taken, r.largest_step_taken, r.solver_iterations
     );
+    if r.jacobians > 0 {
+        println!("{} Jacobians, {} LU factorisations", r.jacobians, r.factorizations);
+    }
     let why = r.reason.as_deref().unwrap_or("");
     match (r.exploded_at, r.failed_at) {
         (Some(t), _) => println!("EXPLODED at t = {t:.4} s: {why}"),

@@ -134,12 +134,12 @@ impl Integrator for BulirschStoer {
                     self.k_target = best.clamp(2, MAX_ROWS - 2);
                     let h_new = h_new.max(tol.min_step);
                     self.next_h = Some(h_new);
-                    return Ok(StepReport { h: h_try, next_h: h_new, rejected, solver_iterations: 0 });
+                    return Ok(StepReport::adaptive(h_try, h_new, rejected));
                 }
                 None if keep_last => {
                     y.copy_from_slice(&table[last_row][..]);
                     self.next_h = Some(tol.min_step);
-                    return Ok(StepReport { h: h_try, next_h: tol.min_step, rejected, solver_iterations: 0 });
+                    return Ok(StepReport::adaptive(h_try, tol.min_step, rejected));
                 }
                 None => {
                     rejected += 1;

@@ -79,7 +79,7 @@ impl<B: Integrator> Integrator for StepDoubling<B> {
                 }
                 let next = (h_try * fac).max(tol.min_step);
                 self.next_h = Some(next);
-                return Ok(StepReport { h: h_try, next_h: next, rejected, solver_iterations: 0 });
+                return Ok(StepReport::adaptive(h_try, next, rejected));
             }
             rejected += 1;
             h_try = (h_try * elementary_factor(e, self.p as f64 + 1.0).min(0.9)).max(tol.min_step);

@@ -99,7 +99,7 @@ impl Embedded {
                     stages[i] = &*k[i - 1];
                 }
                 accept(y0, y, h_try, &stages[..s]);
-                return Ok(StepReport { h: h_try, next_h: h_new, rejected, solver_iterations: 0 });
+                return Ok(StepReport::adaptive(h_try, h_new, rejected));
             }
             rejected += 1;
             h_try = h_new.max(tol.min_step);

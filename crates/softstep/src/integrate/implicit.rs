@@ -258,7 +258,7 @@ pub(crate) fn implicit_step(
     }
     memory.last_dv.clear();
     memory.last_dv.extend_from_slice(dv);
-    Ok(StepReport { h, next_h: h, rejected: 0, solver_iterations: iterations })
+    Ok(StepReport { solver_iterations: iterations, ..StepReport::fixed(h) })
 }
 
 /// Defines a one-parameter implicit method (`c = 1` backward Euler, `c = ½` implicit midpoint)

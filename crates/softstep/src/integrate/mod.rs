@@ -50,6 +50,7 @@ pub mod implicit;
 pub mod implicit_euler;
 pub mod implicit_midpoint;
 pub mod midpoint;
+pub mod radau5;
 pub mod rk4;
 pub mod symplectic_euler;
 pub mod verlet;
@@ -122,10 +123,10 @@ macro_rules! methods {
                     order: self.order(),
                     adaptive: self.is_adaptive(),
                     second_order: self.needs_second_order(),
-                    jacobian: self.is_implicit(),
+                    jacobian: self.needs_force_jacobian(),
                     fsal: matches!(self, Method::BogackiShampine | Method::DormandPrince),
                     multistep: self.is_multistep(),
-                    dense_output: matches!(self, Method::DormandPrince),
+                    dense_output: matches!(self, Method::DormandPrince | Method::Radau5),
                 }
             }
 
@@ -170,6 +171,8 @@ methods! {
         adams_bashforth_moulton::AdamsBashforthMoulton, "Fourth-order multistep PECE with an RK4 start.";
     BulirschStoer = "bulirsch-stoer", order 12, evals 37, stability "adaptive",
         bulirsch_stoer::BulirschStoer, "Gragg midpoint with polynomial extrapolation, adaptive order and step.";
+    Radau5 = "radau5", order 5, evals 7, stability "adaptive (formula: A- and L-stable)",
+        radau5::Radau5, "Hairer–Wanner RADAU5: 3-stage Radau IIA, simplified Newton, dense LU, for stiff systems.";
 }
 
 /// The methods' table as Markdown (name, order, evaluations per step, stability, file, summary):
@@ -223,11 +226,18 @@ impl Method {
                 | Method::BogackiShampine
                 | Method::DormandPrince
                 | Method::BulirschStoer
+                | Method::Radau5
         )
     }
 
-    /// True for the implicit methods (they need [`SecondOrder::jacobian`]).
+    /// True for the implicit methods (they solve equations in the new state each step).
     pub fn is_implicit(self) -> bool {
+        self.needs_force_jacobian() || self == Method::Radau5
+    }
+
+    /// True for the methods that need the force Jacobians ([`SecondOrder::jacobian`]); radau5 uses
+    /// them when a system has them but runs on any [`Ode`].
+    pub fn needs_force_jacobian(self) -> bool {
         matches!(self, Method::ImplicitEuler | Method::ImplicitMidpoint)
     }
 
@@ -238,7 +248,7 @@ impl Method {
 
     /// True for the methods that need the second-order view `y = [x, v]`.
     pub fn needs_second_order(self) -> bool {
-        matches!(self, Method::SymplecticEuler | Method::Verlet) || self.is_implicit()
+        matches!(self, Method::SymplecticEuler | Method::Verlet) || self.needs_force_jacobian()
     }
 }
 

@@ -13,6 +13,7 @@ pub mod convergence;
 pub mod diagnose;
 pub mod problems;
 pub mod stability;
+pub mod stiff;
 pub mod work_precision;
 
 pub use convergence::{convergence, fit_slope, ConvergencePoint};

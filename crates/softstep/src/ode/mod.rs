@@ -47,6 +47,13 @@ pub trait Ode {
     fn second_order(&mut self) -> Option<&mut dyn SecondOrder> {
         None
     }
+    /// The dense Jacobian view: writes `∂f/∂y` at `(t, y)` into `jac`, column-major
+    /// (`jac[i + j·dim] = ∂fᵢ/∂yⱼ`, `dim²` long) and returns true; false (the default) when the
+    /// system offers none, so a method that needs one differentiates numerically
+    /// ([`crate::integrate::radau5`]).
+    fn dense_jacobian(&mut self, _t: f64, _y: &[f64], _jac: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// A second-order system `x'' = a(t, x, v)`.
@@ -156,12 +163,21 @@ pub struct StepReport {
     pub rejected: u32,
     /// Iterations of an inner linear or nonlinear solver.
     pub solver_iterations: u32,
+    /// Jacobians evaluated (analytic or by finite differences) during this call.
+    pub jacobians: u32,
+    /// Matrix factorisations (LU decompositions) during this call.
+    pub factorizations: u32,
 }
 
 impl StepReport {
     /// The report of a fixed step of size `h`.
     pub fn fixed(h: f64) -> Self {
-        StepReport { h, next_h: h, rejected: 0, solver_iterations: 0 }
+        StepReport::adaptive(h, h, 0)
+    }
+
+    /// The report of an explicit adaptive step of `h` after `rejected` trials, proposing `next_h`.
+    pub fn adaptive(h: f64, next_h: f64, rejected: u32) -> Self {
+        StepReport { h, next_h, rejected, solver_iterations: 0, jacobians: 0, factorizations: 0 }
     }
 }
 
@@ -214,6 +230,29 @@ pub enum StepError {
         residual: f64,
         /// The relative residual asked for.
         tolerance: f64,
+    },
+    /// The simplified Newton iteration of an implicit Runge–Kutta method did not converge even at
+    /// the smallest step allowed ([`StepControl::min_step`]).
+    #[error(
+        "Newton's iteration failed at t = {t:.6} s: it did not converge at the smallest step h = {h:e} s"
+    )]
+    NewtonFailed {
+        /// Where the step started, s.
+        t: f64,
+        /// The last step tried, s.
+        h: f64,
+    },
+    /// The method solves dense linear systems and the system is larger than it allows.
+    #[error("the {method} method solves dense linear systems of the state's size, at most {limit} (a world of {particles} particles); this system has {dim}: use implicit-euler or implicit-midpoint for larger worlds")]
+    TooLarge {
+        /// The method.
+        method: &'static str,
+        /// The system's dimension.
+        dim: usize,
+        /// The largest dimension it takes.
+        limit: usize,
+        /// The largest particle world it takes (`limit / 6`).
+        particles: usize,
     },
 }
 

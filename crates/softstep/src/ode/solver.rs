@@ -27,8 +27,12 @@ pub struct Counters {
     pub accepted: u64,
     /// Rejected trial steps.
     pub rejected: u64,
-    /// Inner solver iterations (implicit methods).
+    /// Inner solver iterations (implicit methods: conjugate-gradient or Newton iterations).
     pub solver_iterations: u64,
+    /// Jacobians evaluated (radau5: analytic, assembled from force Jacobians, or by differences).
+    pub jacobians: u64,
+    /// LU factorisations (radau5: one real and one complex matrix count as two).
+    pub factorizations: u64,
     /// Smallest accepted step, s (∞ before the first).
     pub smallest_step_taken: f64,
     /// Largest accepted step, s (0 before the first).
@@ -42,6 +46,8 @@ impl Default for Counters {
             accepted: 0,
             rejected: 0,
             solver_iterations: 0,
+            jacobians: 0,
+            factorizations: 0,
             smallest_step_taken: f64::INFINITY,
             largest_step_taken: 0.0,
         }
@@ -54,6 +60,8 @@ impl Counters {
         self.accepted += 1;
         self.rejected += report.rejected as u64;
         self.solver_iterations += report.solver_iterations as u64;
+        self.jacobians += report.jacobians as u64;
+        self.factorizations += report.factorizations as u64;
         self.smallest_step_taken = self.smallest_step_taken.min(report.h);
         self.largest_step_taken = self.largest_step_taken.max(report.h);
     }
@@ -100,6 +108,9 @@ impl Ode for Counting<'_> {
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
         self.count += 1;
         self.inner.rhs(t, y, dydt);
+    }
+    fn dense_jacobian(&mut self, t: f64, y: &[f64], jac: &mut [f64]) -> bool {
+        self.inner.dense_jacobian(t, y, jac)
     }
     fn second_order(&mut self) -> Option<&mut dyn SecondOrder> {
         if self.inner.second_order().is_some() {
