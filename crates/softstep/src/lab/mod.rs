@@ -16,6 +16,7 @@ pub mod diagnose;
 pub mod predict;
 pub mod problems;
 pub mod stability;
+pub mod stiff;
 pub mod work_precision;
 
 pub use convergence::{convergence, fit_slope, ConvergencePoint};
