@@ -1,5 +1,5 @@
 # softstep: the two set-up commands are `make demo` and `make test`.
-.PHONY: demo test check test-rust test-web bench bench-web bench-lab scenes figures showcase setup
+.PHONY: demo test check test-rust test-web bench bench-web bench-lab presets-sweep scenes figures showcase setup
 
 CARGO ?= cargo
 SOFTSTEP = target/release/softstep
@@ -38,7 +38,7 @@ test-rust:
 test-web:
 	scripts/test-web.sh
 
-## bench: spring evaluations per second against the C reference (jello-20, RK4), and the ratio
+## bench: spring evaluations per second against the C reference (lattice-20, RK4), and the ratio
 bench:
 	scripts/bench.sh
 
@@ -49,6 +49,11 @@ bench-web: setup
 ## bench-lab: dormand-prince against SciPy's RK45 on the Brusselator
 bench-lab:
 	python3 scripts/bench-brusselator.py
+
+## presets-sweep: every offered size of the sized presets for 10 s under its own integrator and step (minutes: jello-32 and lattice-32 are the long ones)
+presets-sweep:
+	$(CARGO) build -q --release -p softstep-cli
+	python3 scripts/presets-sweep.py $(SOFTSTEP)
 
 ## scenes: rewrite scenes/*.json from the built-in presets
 scenes:

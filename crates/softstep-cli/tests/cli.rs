@@ -251,6 +251,11 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     bad_input(&softstep(&["run", "box-good", "--duration", "0"]), &["--duration", "positive"]);
     bad_input(&softstep(&["run", "box-good", "--out", "/no/such/dir/t.csv"]), &["/no/such/dir/t.csv"]);
     bad_input(&softstep(&["scene", "jello-999"]), &["jello-999"]);
+    // The sizes offered, per family: jello-64 is not one of them, and the message says which are.
+    bad_input(
+        &softstep(&["scene", "jello-64"]),
+        &["jello-64", "jello-N for N from 2 to 32", "cloth-N for N from 2 to 64"],
+    );
     bad_input(&softstep(&["run", "box-good", "--edit", "t=3,drag=-1"]), &["--edit", "drag", "≥ 0"]);
     bad_input(&softstep(&["run", "box-good", "--edit", "t=3,wind=1"]), &["--edit", "unknown key `wind`"]);
     bad_input(&softstep(&["run", "box-good", "--edit", "t=3,pin=99"]), &["--edit", "particle 99"]);
@@ -301,6 +306,7 @@ fn scenes_lists_every_preset_and_scene_prints_one() {
         "jello-N",
         "cloth-N",
         "rope-N",
+        "lattice-N",
         "pendulum",
         "drag",
     ] {
@@ -313,7 +319,7 @@ fn scenes_lists_every_preset_and_scene_prints_one() {
 
 #[test]
 fn bench_reports_spring_evaluations_per_second() {
-    let o = softstep(&["bench", "--scene", "jello-5", "--steps", "20", "--json"]);
+    let o = softstep(&["bench", "--scene", "lattice-5", "--steps", "20", "--json"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let b = json(&o);
     assert!(b["spring_evals_per_second"].as_f64().unwrap() > 0.0);
@@ -323,7 +329,7 @@ fn bench_reports_spring_evaluations_per_second() {
 #[test]
 fn bench_names_its_spring_kernel_and_the_scalar_one_gives_the_same_result() {
     let run = |kernel: &str| {
-        let o = softstep(&["bench", "--scene", "jello-5", "--steps", "20", "--kernel", kernel, "--json"]);
+        let o = softstep(&["bench", "--scene", "lattice-5", "--steps", "20", "--kernel", kernel, "--json"]);
         assert_eq!(o.status.code(), Some(0), "--kernel {kernel}: {}", stderr(&o));
         json(&o)
     };
@@ -334,7 +340,7 @@ fn bench_names_its_spring_kernel_and_the_scalar_one_gives_the_same_result() {
     assert_eq!(scalar["kernel"], "scalar");
     assert_eq!(scalar["checksum"], auto["checksum"]);
     assert_eq!(scalar["sumsq"], auto["sumsq"]);
-    let o = softstep(&["bench", "--scene", "jello-5", "--steps", "20", "--kernel", "avx", "--json"]);
+    let o = softstep(&["bench", "--scene", "lattice-5", "--steps", "20", "--kernel", "avx", "--json"]);
     assert_eq!(o.status.code(), Some(if avx { 0 } else { 2 }), "{}", stderr(&o));
 }
 

@@ -12,10 +12,10 @@ fn steps(c: &mut Criterion) {
     let cases: &[(&str, Method)] = &[
         ("box-good", Method::Euler),
         ("box-good", Method::Rk4),
-        ("jello-10", Method::Rk4),
-        ("jello-10", Method::Verlet),
+        ("lattice-10", Method::Rk4),
+        ("lattice-10", Method::Verlet),
         ("cloth-32", Method::Rk4),
-        ("jello-20", Method::Rk4),
+        ("lattice-20", Method::Rk4),
     ];
     let mut group = c.benchmark_group("step");
     group.sample_size(20);

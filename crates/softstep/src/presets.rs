@@ -4,6 +4,8 @@
 //! The classic ones (`box-bad` … `diamond`) are the column's, in its environment: gravity
 //! (0, −0.2, 0) m/s², drag 0.04 N·s/m, restitution 0.8, no friction, a 15 m box, Euler at 0.01 s.
 
+use std::ops::RangeInclusive;
+
 use crate::integrate::Method;
 use crate::scene::{EnvironmentDef, ParticleDef, Scene, SimulationDef, SpringDef, FORMAT};
 
@@ -14,9 +16,10 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("gona-blow", "box-good with ks 20: explicit Euler at 0.01 s blows up after landing"),
     ("gona-blow-2", "box-good with ks 200, kd 0.01: at 0.01 s only RK4 survives"),
     ("diamond", "icosahedron (12 vertices, 30 edges + 6 diameters), ks 10, kd 3, lands on an edge"),
-    ("jello-N", "N×N×N lattice, spacing 0.1 m, structural+shear+bend springs (ks 500, kd 0.5); jello-20: 8000 particles, 115,156 springs"),
-    ("cloth-N", "N×N cloth, 2 m square, two top corners pinned, structural+shear+bend springs (ks 100, kd 0.05)"),
-    ("rope-N", "chain of N particles 0.1 m apart, pinned at one end (ks 200, kd 0.2)"),
+    ("jello-N", "N = 2–32: a 1 m jello cube of 1000 kg dropped 0.5 m, N³ particles, structural+shear+bend springs (ks 20,000 N/m² × spacing, kd 5 N·s/m² × spacing)"),
+    ("cloth-N", "N = 2–64: a 2 m square cloth of 1 kg hanging from 25 cm clips at its top corners, N² particles, structural+shear+bend springs (ks 10, kd 0.01)"),
+    ("rope-N", "N = 2–64: a 2 m rope of 1 kg pinned at one end, N particles (ks 100 N / spacing, kd 0.02 N·s / spacing): it hangs 5 % long at every N"),
+    ("lattice-N", "N = 2–32: the C yardstick's jello lattice, the benchmark's scene (spacing 0.1 m, 1 kg particles, ks 500, kd 0.5, RK4 at 1 ms); lattice-20: 8000 particles, 115,156 springs"),
     ("pendulum", "a 1 kg bob on a stiff spring (ks 50) from a pinned pivot, no drag"),
     ("drag", "one particle, v = (1, 0, 0), drag 1, no gravity, no box: the column's dv/dt = −kd v, v = e^(−kd t)"),
 ];
@@ -35,15 +38,29 @@ pub const FILE_PRESETS: &[&str] = &[
     "drag",
 ];
 
-/// Largest N accepted for the sized presets (jello-64 has 262,144 particles).
-pub const MAX_N: usize = 64;
+/// A sized family: `prefix-N` for N in `sizes`, built by `build`.
+pub struct Family {
+    /// The name before `-N`.
+    pub prefix: &'static str,
+    /// The sizes offered: each runs 10 s under its default integrator and step without an
+    /// explosion (`tests/presets.rs`, `make presets-sweep`).
+    pub sizes: RangeInclusive<usize>,
+    build: fn(usize) -> Scene,
+}
+
+/// The sized presets. jello stops at 32: a fixed cube's stiffest mode grows with N, so its step
+/// shrinks as 1/N while its springs grow as N³, and jello-64 (262,144 particles, 4 M springs)
+/// would take many minutes a simulated second. The lattice keeps its 1 ms step, but its springs
+/// grow as N³ too: lattice-64 would be 1.7·10¹¹ spring evaluations a simulated second.
+pub const FAMILIES: &[Family] = &[
+    Family { prefix: "jello", sizes: 2..=32, build: jello },
+    Family { prefix: "cloth", sizes: 2..=64, build: cloth },
+    Family { prefix: "rope", sizes: 2..=64, build: rope },
+    Family { prefix: "lattice", sizes: 2..=32, build: lattice },
+];
 
 /// The preset called `name` (`jello-20`, `cloth-32`, …), or `None`.
 pub fn preset(name: &str) -> Option<Scene> {
-    let sized = |prefix: &str, min: usize| -> Option<usize> {
-        let n: usize = name.strip_prefix(prefix)?.parse().ok()?;
-        (min..=MAX_N).contains(&n).then_some(n)
-    };
     Some(match name {
         "box-bad" => brick(name, 5.0, 0.1, false),
         "box-good" => brick(name, 5.0, 0.1, true),
@@ -53,15 +70,10 @@ pub fn preset(name: &str) -> Option<Scene> {
         "pendulum" => pendulum(),
         "drag" => drag(),
         _ => {
-            if let Some(n) = sized("jello-", 2) {
-                jello(n)
-            } else if let Some(n) = sized("cloth-", 2) {
-                cloth(n)
-            } else if let Some(n) = sized("rope-", 2) {
-                rope(n)
-            } else {
-                return None;
-            }
+            let (prefix, n) = name.rsplit_once('-')?;
+            let family = FAMILIES.iter().find(|f| f.prefix == prefix)?;
+            let n: usize = n.parse().ok().filter(|n| family.sizes.contains(n))?;
+            (family.build)(n)
         }
     })
 }
@@ -69,9 +81,14 @@ pub fn preset(name: &str) -> Option<Scene> {
 /// Why a name is not a preset, listing the names that are.
 pub fn unknown_preset_message(name: &str) -> String {
     let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
+    let sizes: Vec<String> = FAMILIES
+        .iter()
+        .map(|f| format!("{}-N for N from {} to {}", f.prefix, f.sizes.start(), f.sizes.end()))
+        .collect();
     format!(
-        "`{name}` is neither a scene file nor a preset (presets: {}; N from 2 to {MAX_N})",
-        names.join(", ")
+        "`{name}` is neither a scene file nor a preset (presets: {}; {})",
+        names.join(", "),
+        sizes.join(", ")
     )
 }
 
@@ -171,21 +188,78 @@ fn diamond() -> Scene {
     )
 }
 
-/// The benchmark lattice, exactly as `shared/bench/ref_rk4.c` builds it: positions
-/// (0.1 i + 0.02 y, 0.1 j + 1, 0.1 k), springs in the same order, ks 500, kd 0.5, drag 0.04,
-/// g = −9.81, RK4 at 1 ms; in a box that holds it with a metre to spare.
+/// The C yardstick's lattice, exactly as `shared/bench/ref_rk4.c` builds it: positions
+/// (0.1 i + 0.02 y, 0.1 j + 1, 0.1 k), springs in the same order, 1 kg particles, ks 500, kd 0.5,
+/// drag 0.04, g = −9.81, RK4 at 1 ms; in a box that holds it with a metre to spare. Its size grows
+/// with N (0.1 (N − 1) m, N³ kg): the benchmark's scene, not a physical body.
+fn lattice(n: usize) -> Scene {
+    let (particles, springs) = cube(n, 0.1, [0.0, 1.0, 0.0], 1.0, 500.0, 0.5);
+    let reach = 1.0 + 0.1 * n as f64 * 1.02 + 1.0; // top of the lattice plus a metre
+    let environment = falling(0.04, 0.5, 0.0, [2.0 * reach.ceil(); 3]);
+    let simulation = SimulationDef {
+        integrator: Method::Rk4,
+        max_step: 1e-3,
+        time_scale: 1.0,
+        ..SimulationDef::default()
+    };
+    scene(&format!("lattice-{n}"), particles, springs, environment, simulation)
+}
+
+/// The jello cube at every N: side [`JELLO_SIDE`], mass [`JELLO_MASS`], dropped from
+/// [`JELLO_DROP`] above the floor of a 4 m box, sheared by 2 % so it wobbles. A 3D lattice's
+/// Young's modulus is about ks / spacing (a spring per spacing² of cross-section, stretched by
+/// strain × spacing), so ks and kd scale with the spacing: [`JELLO_KS`] and [`JELLO_KD`] per
+/// metre of spacing.
 fn jello(n: usize) -> Scene {
+    let spacing = JELLO_SIDE / (n - 1) as f64;
+    let mass = JELLO_MASS / (n * n * n) as f64;
+    let floor = -0.5 * JELLO_BOX;
+    let origin = [-0.5 * JELLO_SIDE, floor + JELLO_DROP, -0.5 * JELLO_SIDE];
+    let (particles, springs) = cube(n, spacing, origin, mass, JELLO_KS * spacing, JELLO_KD * spacing);
+    let environment = falling(DRAG_RATE_JELLO * mass, 0.5, 0.0, [JELLO_BOX; 3]);
+    sized(format!("jello-{n}"), particles, springs, environment)
+}
+
+/// Jello cube side, m.
+const JELLO_SIDE: f64 = 1.0;
+/// Jello cube mass, kg (a cubic metre of water).
+const JELLO_MASS: f64 = 1000.0;
+/// Jello spring stiffness per metre of lattice spacing, N/m² (ks 2000 at 0.1 m): with the shear
+/// and bend springs the lattice's Young's modulus is ≈ 8 × this, 170 kPa, which holds the cube
+/// to a few per cent of squash under its weight and keeps the landing's compression wave
+/// (impact speed over the wave speed √(E/ρ) ≈ 13 m/s) from inverting the bottom cells.
+const JELLO_KS: f64 = 20_000.0;
+/// Jello spring damping per metre of lattice spacing, N·s/m² (kd 0.5 at 0.1 m).
+const JELLO_KD: f64 = 5.0;
+/// Jello drag per kilogram of particle, s⁻¹ (drag 0.04 N·s/m on a 1 kg particle).
+const DRAG_RATE_JELLO: f64 = 0.04;
+/// Height of the jello's lowest face above the floor at the start, m.
+const JELLO_DROP: f64 = 0.5;
+/// Side of the jello's box, m.
+const JELLO_BOX: f64 = 4.0;
+
+/// An n×n×n lattice of `mass` particles `spacing` apart from `origin`, sheared by x += 0.02 y,
+/// and its springs in `ref_rk4.c`'s order: every pair in a 3×3×3 neighbourhood (structural and
+/// shear), then axis neighbours two apart (bend), rest lengths of the unsheared lattice.
+fn cube(
+    n: usize,
+    spacing: f64,
+    origin: [f64; 3],
+    mass: f64,
+    ks: f64,
+    kd: f64,
+) -> (Vec<ParticleDef>, Vec<SpringDef>) {
     let id = |i: usize, j: usize, k: usize| (i * n + j) * n + k;
     let mut particles = Vec::with_capacity(n * n * n);
     for i in 0..n {
         for j in 0..n {
             for k in 0..n {
-                let y = j as f64 * 0.1 + 1.0;
-                particles.push(particle([i as f64 * 0.1 + 0.02 * y, y, k as f64 * 0.1]));
+                let y = j as f64 * spacing + origin[1];
+                let position = [i as f64 * spacing + 0.02 * y + origin[0], y, k as f64 * spacing + origin[2]];
+                particles.push(ParticleDef { mass, ..particle(position) });
             }
         }
     }
-    let (ks, kd) = (500.0, 0.5);
     let mut springs = Vec::new();
     let mut add = |a: usize, b: usize, rest: f64| {
         springs.push(SpringDef { rest_length: Some(rest), ..spring(a, b, ks, kd) })
@@ -203,7 +277,7 @@ fn jello(n: usize) -> Scene {
                             }
                             let (a, b) = (id(i, j, k), id(ii as usize, jj as usize, kk as usize));
                             if b > a {
-                                add(a, b, 0.1 * ((di * di + dj * dj + dk * dk) as f64).sqrt());
+                                add(a, b, spacing * ((di * di + dj * dj + dk * dk) as f64).sqrt());
                             }
                         }
                     }
@@ -216,57 +290,58 @@ fn jello(n: usize) -> Scene {
             for k in 0..n {
                 let a = id(i, j, k);
                 if i + 2 < n {
-                    add(a, id(i + 2, j, k), 0.2);
+                    add(a, id(i + 2, j, k), 2.0 * spacing);
                 }
                 if j + 2 < n {
-                    add(a, id(i, j + 2, k), 0.2);
+                    add(a, id(i, j + 2, k), 2.0 * spacing);
                 }
                 if k + 2 < n {
-                    add(a, id(i, j, k + 2), 0.2);
+                    add(a, id(i, j, k + 2), 2.0 * spacing);
                 }
             }
         }
     }
-    let reach = 1.0 + 0.1 * n as f64 * 1.02 + 1.0; // top of the lattice plus a metre
-    let side = 2.0 * reach.ceil();
-    let environment = EnvironmentDef {
-        gravity: [0.0, -9.81, 0.0],
-        drag: 0.04,
-        restitution: 0.5,
-        friction: 0.0,
-        world_box: Some([side; 3]),
-    };
-    let simulation = SimulationDef {
-        integrator: Method::Rk4,
-        max_step: 1e-3,
-        time_scale: 1.0,
-        ..SimulationDef::default()
-    };
-    scene(&format!("jello-{n}"), particles, springs, environment, simulation)
+    (particles, springs)
 }
 
-/// A 2 m square cloth hanging in the xy plane from its two top corners; 10 g a particle.
+/// Cloth side, m.
+const CLOTH_SIDE: f64 = 2.0;
+/// Cloth mass, kg.
+const CLOTH_MASS: f64 = 1.0;
+/// Cloth spring stiffness, N/m. In a sheet a spring per spacing of width, stretched by strain ×
+/// spacing, gives a membrane stiffness of about ks whatever the spacing: ks stays. Soft enough
+/// that the cloth sags a tenth of its side between its clips.
+const CLOTH_KS: f64 = 10.0;
+/// Cloth spring damping, N·s/m (kept whatever the spacing, for the same reason).
+const CLOTH_KD: f64 = 0.01;
+/// Cloth drag per kilogram of particle, s⁻¹.
+const DRAG_RATE_CLOTH: f64 = 1.0;
+/// Each top corner is held along this fraction of the top edge (at least the corner itself): a
+/// clip of fixed width, not a point, so the strain beside it stays bounded as N grows (a
+/// membrane's strain next to a point load grows as 1 / spacing).
+const CLOTH_CLIP: usize = 8; // 1/8 of the side: 25 cm
+
+/// A [`CLOTH_SIDE`] square cloth of [`CLOTH_MASS`] hanging in the xy plane from clips at its two
+/// top corners, with structural, shear and bend springs.
 fn cloth(n: usize) -> Scene {
-    let spacing = 2.0 / (n - 1) as f64;
-    let id = |i: usize, j: usize| j * n + i; // i along x, j down from the top edge
+    let spacing = CLOTH_SIDE / (n - 1) as f64;
+    let mass = CLOTH_MASS / (n * n) as f64;
+    // i along x, j down from the top edge; clipped: i · spacing ≤ side / CLOTH_CLIP from either
+    // corner, in integers (clip · i ≤ n − 1).
+    let id = |i: usize, j: usize| j * n + i;
+    let clipped = |i: usize| CLOTH_CLIP * i.min(n - 1 - i) < n;
     let mut particles = Vec::with_capacity(n * n);
     for j in 0..n {
         for i in 0..n {
-            let pinned = j == 0 && (i == 0 || i == n - 1);
-            particles.push(ParticleDef {
-                position: [-1.0 + i as f64 * spacing, 1.5 - j as f64 * spacing, 0.0],
-                velocity: [0.0; 3],
-                mass: 0.01,
-                pinned,
-            });
+            let position = [-0.5 * CLOTH_SIDE + i as f64 * spacing, 1.5 - j as f64 * spacing, 0.0];
+            particles.push(ParticleDef { position, velocity: [0.0; 3], mass, pinned: j == 0 && clipped(i) });
         }
     }
-    let (ks, kd) = (100.0, 0.05);
     let mut springs = Vec::new();
     for j in 0..n {
         for i in 0..n {
             let a = id(i, j);
-            let mut link = |ii: usize, jj: usize| springs.push(spring(a, id(ii, jj), ks, kd));
+            let mut link = |ii: usize, jj: usize| springs.push(spring(a, id(ii, jj), CLOTH_KS, CLOTH_KD));
             if i + 1 < n {
                 link(i + 1, j); // structural
             }
@@ -287,48 +362,122 @@ fn cloth(n: usize) -> Scene {
             }
         }
     }
-    let environment = EnvironmentDef {
-        gravity: [0.0, -9.81, 0.0],
-        drag: 0.01,
-        restitution: 0.3,
-        friction: 0.2,
-        world_box: Some([5.0, 5.0, 5.0]),
-    };
-    let simulation = SimulationDef {
-        integrator: Method::Rk4,
-        max_step: 2e-3,
-        time_scale: 1.0,
-        ..SimulationDef::default()
-    };
-    scene(&format!("cloth-{n}"), particles, springs, environment, simulation)
+    let environment = falling(DRAG_RATE_CLOTH * mass, 0.3, 0.2, [5.0; 3]);
+    sized(format!("cloth-{n}"), particles, springs, environment)
 }
 
-/// A horizontal chain pinned at its first particle; 50 g a particle.
+/// Rope length, m.
+const ROPE_LENGTH: f64 = 2.0;
+/// Rope mass, kg.
+const ROPE_MASS: f64 = 1.0;
+/// Rope axial stiffness EA, N: a chain of springs in series has stiffness ks / (N − 1), so
+/// ks = EA / spacing keeps the rope's stretch under a load whatever N (ks 1000 at 0.1 m). It
+/// hangs 5 % longer than its rest length (M g L / 2 EA).
+const ROPE_EA: f64 = 100.0;
+/// Rope axial damping, N·s (kd = this / spacing: kd 0.2 at 0.1 m).
+const ROPE_DAMPING: f64 = 0.02;
+/// Rope drag per kilogram of particle, s⁻¹.
+const DRAG_RATE_ROPE: f64 = 0.2;
+
+/// A horizontal rope of [`ROPE_LENGTH`] and [`ROPE_MASS`], pinned at its first particle.
 fn rope(n: usize) -> Scene {
-    let particles = (0..n)
+    let spacing = ROPE_LENGTH / (n - 1) as f64;
+    let mass = ROPE_MASS / n as f64;
+    let particles: Vec<ParticleDef> = (0..n)
         .map(|i| ParticleDef {
-            position: [i as f64 * 0.1 - 1.0, 2.0, 0.0],
+            position: [i as f64 * spacing - 1.0, 2.0, 0.0],
             velocity: [0.0; 3],
-            mass: 0.05,
+            mass,
             pinned: i == 0,
         })
         .collect();
-    let springs = (1..n).map(|i| spring(i - 1, i, 200.0, 0.2)).collect();
-    let side = 2.0 * (0.1 * n as f64 + 2.0).ceil();
-    let environment = EnvironmentDef {
-        gravity: [0.0, -9.81, 0.0],
-        drag: 0.01,
-        restitution: 0.5,
-        friction: 0.0,
-        world_box: Some([side; 3]),
-    };
+    let springs: Vec<SpringDef> =
+        (1..n).map(|i| spring(i - 1, i, ROPE_EA / spacing, ROPE_DAMPING / spacing)).collect();
+    let environment = falling(DRAG_RATE_ROPE * mass, 0.5, 0.0, [2.0 * (ROPE_LENGTH + 2.0); 3]);
+    sized(format!("rope-{n}"), particles, springs, environment)
+}
+
+/// Earth's gravity (−9.81 m/s² along y), `drag` and a box of `size` with its walls' restitution
+/// and friction.
+fn falling(drag: f64, restitution: f64, friction: f64, size: [f64; 3]) -> EnvironmentDef {
+    EnvironmentDef { gravity: [0.0, -9.81, 0.0], drag, restitution, friction, world_box: Some(size) }
+}
+
+/// A physical sized preset, stepped by RK4 at its own [`default_step`], in real time.
+fn sized(
+    name: String,
+    particles: Vec<ParticleDef>,
+    springs: Vec<SpringDef>,
+    environment: EnvironmentDef,
+) -> Scene {
+    let rate = fastest_rate(&particles, &springs, environment.drag);
     let simulation = SimulationDef {
         integrator: Method::Rk4,
-        max_step: 2e-3,
+        max_step: default_step(RK4_HALF_DISC, rate),
         time_scale: 1.0,
         ..SimulationDef::default()
     };
-    scene(&format!("rope-{n}"), particles, springs, environment, simulation)
+    scene(&name, particles, springs, environment, simulation)
+}
+
+/// RK4's stability region holds the half disc |h·λ| ≤ 2.6 of the left half-plane: its boundary
+/// comes nearest the origin at |h·λ| ≈ 2.616 on the ray arg λ ≈ 122° (2.785 on the negative real
+/// axis, 2√2 on the imaginary one). `tests/presets.rs` checks it on damped oscillators.
+pub const RK4_HALF_DISC: f64 = 2.6;
+
+/// The fraction of a method's stability limit a default step may use: the bound of
+/// [`fastest_rate`] holds for the linearised springs; the margin covers the rest (stretched
+/// springs far from linear, contacts).
+pub const STEP_SAFETY: f64 = 0.5;
+
+/// The largest default step, s: the column's step. A bound for accuracy (a fall, a swing, a bounce
+/// are slow modes a coarse lattice would take in a few steps), not for stability.
+pub const MAX_DEFAULT_STEP: f64 = 0.01;
+
+/// An upper bound on |λ| over the eigenvalues of a scene's linearised dynamics, s⁻¹.
+///
+/// About a state whose springs are at or beyond rest length, `M ẍ = −K x − D ẋ` with
+/// `K = Σ ks (eₐ − e_b)(eₐ − e_b)ᵀ ⊗ n nᵀ` (plus the transverse term ks (1 − L₀/L)(I − n nᵀ),
+/// between 0 and ks) and `D` the same with kd, plus drag · I. An eigenvalue λ of the first-order
+/// system solves λ² + d λ + κ = 0 with κ = x*Kx / x*Mx and d = x*Dx / x*Mx for its mode x, so
+/// Re λ ≤ 0 and |λ| ≤ max(√κ, d). Since xᵀKx ≤ Σ ks |xₐ − x_b|² ≤ Σ 2 ks (|xₐ|² + |x_b|²)
+/// (pinned particles' x = 0), κ ≤ maxᵢ 2 Σ ks / mᵢ over the springs at free particle i — the
+/// Gershgorin bound ω² ≤ 2 Σk / m — and d ≤ maxᵢ (2 Σ kd + drag) / mᵢ.
+pub fn fastest_rate(particles: &[ParticleDef], springs: &[SpringDef], drag: f64) -> f64 {
+    let mut ks = vec![0.0; particles.len()];
+    let mut kd = vec![0.0; particles.len()];
+    for s in springs {
+        for end in [s.a as usize, s.b as usize] {
+            ks[end] += s.stiffness;
+            kd[end] += s.damping;
+        }
+    }
+    particles
+        .iter()
+        .zip(ks.iter().zip(&kd))
+        .filter(|(p, _)| !p.pinned)
+        .map(|(p, (&ks, &kd))| (2.0 * ks / p.mass).sqrt().max((2.0 * kd + drag) / p.mass))
+        .fold(0.0, f64::max)
+}
+
+/// A method's default step on a scene whose fastest rate is `rate` (s⁻¹, [`fastest_rate`]), for a
+/// method stable for |h·λ| ≤ `limit` in the left half-plane: [`STEP_SAFETY`] · limit / rate,
+/// rounded down to a 1-2-5 number (…, 1, 2, 5, 10 ms) and at most [`MAX_DEFAULT_STEP`].
+pub fn default_step(limit: f64, rate: f64) -> f64 {
+    let bound = (STEP_SAFETY * limit / rate).min(MAX_DEFAULT_STEP);
+    // m · 10^e as one correctly rounded division, so the step is the decimal literal (2e-3 is
+    // 0.002) on every platform.
+    let mut decade: f64 = 1.0; // 10^−e
+    while decade.is_finite() {
+        for m in [5.0, 2.0, 1.0] {
+            let h = m / decade;
+            if h <= bound {
+                return h;
+            }
+        }
+        decade *= 10.0;
+    }
+    bound
 }
 
 fn pendulum() -> Scene {

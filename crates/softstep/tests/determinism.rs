@@ -42,9 +42,9 @@ fn integrators_can_be_switched_between_any_two_steps() {
 #[cfg(feature = "parallel")]
 #[test]
 fn two_workers_give_the_same_bits_every_time_and_agree_with_one() {
-    let (one, y1) = hash_after("jello-6", Method::Rk4, 200, 1);
-    let (two_a, y2) = hash_after("jello-6", Method::Rk4, 200, 2);
-    let (two_b, _) = hash_after("jello-6", Method::Rk4, 200, 2);
+    let (one, y1) = hash_after("lattice-6", Method::Rk4, 200, 1);
+    let (two_a, y2) = hash_after("lattice-6", Method::Rk4, 200, 2);
+    let (two_b, _) = hash_after("lattice-6", Method::Rk4, 200, 2);
     assert_eq!(two_a, two_b, "two workers must be deterministic");
     let worst = y1.iter().zip(&y2).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-12, "one and two workers differ by {worst} (summation order only)");

@@ -42,10 +42,10 @@ fn run(scene: &str, method: Method, steps: usize, threads: usize) -> Outcome {
 /// A measuring force pass: the accelerations' bits and the measurements' bits.
 type Pass = (Vec<u64>, [u64; 6]);
 
-/// One measuring force pass on jello-5 after 300 steps (springs stretched and moving), with a user
+/// One measuring force pass on lattice-5 after 300 steps (springs stretched and moving), with a user
 /// force and a mouse spring.
 fn measuring_pass() -> Pass {
-    let mut w = common::world(&common::scene("jello-5"), Method::Rk4);
+    let mut w = common::world(&common::scene("lattice-5"), Method::Rk4);
     w.run_steps(300, w.settings().max_step(), |_| std::ops::ControlFlow::Continue(())).expect("stable");
     let ext = ExternalForces {
         user_force: DVec3::new(0.3, -0.1, 0.2),
@@ -65,14 +65,14 @@ fn measuring_pass() -> Pass {
 /// Everything compared, in one value.
 fn all_runs() -> (Vec<(&'static str, Outcome)>, Pass) {
     let mut runs = vec![
-        ("jello-5 rk4 (walls)", run("jello-5", Method::Rk4, 1000, 1)),
+        ("lattice-5 rk4 (walls)", run("lattice-5", Method::Rk4, 1000, 1)),
         ("box-good rk4", run("box-good", Method::Rk4, 2000, 1)),
         ("gona-blow euler (explodes)", run("gona-blow", Method::Euler, 2000, 1)),
         ("diamond dormand-prince", run("diamond", Method::DormandPrince, 2000, 1)),
         ("cloth-8 implicit-euler", run("cloth-8", Method::ImplicitEuler, 200, 1)),
     ];
     if cfg!(feature = "parallel") {
-        runs.push(("jello-6 rk4, 2 threads", run("jello-6", Method::Rk4, 200, 2)));
+        runs.push(("lattice-6 rk4, 2 threads", run("lattice-6", Method::Rk4, 200, 2)));
     }
     (runs, measuring_pass())
 }
@@ -109,7 +109,7 @@ fn avx_and_scalar_spring_kernels_step_worlds_to_the_same_bits() {
 
     // Not vacuous: the runs did hit walls and one exploded, as their scenes are meant to.
     let walls = &avx_runs[0].1;
-    assert!(walls.contacts > 0, "jello-5 should reach the floor in 1 s: {walls:?}");
+    assert!(walls.contacts > 0, "lattice-5 should reach the floor in 1 s: {walls:?}");
     assert!(avx_runs[2].1.explosion.is_some(), "gona-blow with Euler should explode");
     for ((name, avx), (_, scalar)) in avx_runs.iter().zip(&scalar_runs) {
         assert_eq!(

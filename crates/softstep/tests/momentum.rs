@@ -57,7 +57,9 @@ proptest! {
 #[test]
 fn pinned_particle_never_moves() {
     for &method in Method::ALL {
-        let scene = common::scene("rope-10");
+        // rope-6: its springs (ks 150) are soft enough that even Euler, unstable on every undamped
+        // oscillator, grows too little in 0.5 s at 1 ms for the detector (rope-10, ks 450, does not).
+        let scene = common::scene("rope-6");
         let mut w = common::world(&scene, method);
         let anchor = w.state().x()[0];
         assert!(w.model().is_pinned(0));
@@ -70,7 +72,7 @@ fn pinned_particle_never_moves() {
         w.external.user_force = DVec3::new(3.0, 0.0, 1.0);
         w.external.user_particles = vec![0];
         for _ in 0..500 {
-            w.step(1e-3).unwrap();
+            w.step(1e-3).unwrap_or_else(|e| panic!("{method}: {e}"));
         }
         assert_eq!(w.state().x()[0], anchor, "{method} moved the pinned particle");
         assert_eq!(w.state().v()[0], DVec3::ZERO, "{method} gave the pinned particle a velocity");

@@ -65,10 +65,16 @@ fn scene_files_are_the_built_in_presets() {
 }
 
 #[test]
-fn jello_20_is_the_benchmark_lattice() {
-    let s = common::scene("jello-20");
+fn lattice_20_is_the_benchmark_lattice() {
+    // ref_rk4.c's: 1 kg particles 0.1 m apart from (0, 1, 0), sheared by x += 0.02 y, ks 500,
+    // kd 0.5, RK4 at 1 ms (`softstep bench` compares its checksum with the C program's).
+    let s = common::scene("lattice-20");
     assert_eq!((s.particles.len(), s.springs.len()), (8000, 115_156));
-    assert_eq!(common::scene("jello-10").springs.len(), 12_876);
+    assert_eq!(common::scene("lattice-10").springs.len(), 12_876);
+    assert_eq!((s.simulation.integrator, s.simulation.max_step), (softstep::Method::Rk4, 1e-3));
+    assert!(s.particles.iter().all(|p| p.mass == 1.0));
+    assert!(s.springs.iter().all(|sp| sp.stiffness == 500.0 && sp.damping == 0.5));
+    assert_eq!(s.particles[1].position, [0.02, 1.0, 0.1]);
 }
 
 /// The error for `text`, which must name `path` and say `problem`.

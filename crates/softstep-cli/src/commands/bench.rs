@@ -1,4 +1,4 @@
-//! `softstep bench`: spring evaluations per second on a scene (default jello-20 with RK4), the
+//! `softstep bench`: spring evaluations per second on a scene (default lattice-20 with RK4), the
 //! figure `make bench` compares with the plain C reference `shared/bench/ref_rk4.c`.
 
 use std::process::ExitCode;
@@ -15,7 +15,7 @@ use crate::load;
 #[command(after_long_help = crate::methods_help())]
 pub struct Args {
     /// Scene file or preset name.
-    #[arg(long, default_value = "jello-20")]
+    #[arg(long, default_value = "lattice-20")]
     pub scene: String,
     /// Integrator.
     #[arg(long, default_value = "rk4")]
