@@ -50,7 +50,7 @@ bench-web: setup
 bench-lab:
 	python3 scripts/bench-brusselator.py
 
-## presets-sweep: every offered size of the sized presets for 10 s under its own integrator and step (minutes: jello-32 and lattice-32 are the long ones)
+## presets-sweep: every offered size of the sized presets for 10 s under its own integrator and step (about an hour on a busy 2-core machine: jello-24 and lattice-24 are the long ones)
 presets-sweep:
 	$(CARGO) build -q --release -p softstep-cli
 	python3 scripts/presets-sweep.py $(SOFTSTEP)

@@ -17,8 +17,8 @@ import tempfile
 FAMILIES = {  # the sizes softstep offers (presets::FAMILIES), swept in this order
     "rope": list(range(2, 17)) + [24, 32, 40, 48, 56, 64],
     "cloth": list(range(2, 17)) + [24, 32, 40, 48, 56, 64],
-    "jello": list(range(2, 17)) + [20, 24, 28, 32],
-    "lattice": list(range(2, 17)) + [20, 24, 28, 32],
+    "jello": list(range(2, 17)) + [20, 24],
+    "lattice": list(range(2, 17)) + [20, 24],
 }
 
 
@@ -67,7 +67,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("softstep", nargs="?", default="target/release/softstep")
     ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--only", default="", help="comma-separated families or names (rope, jello-32)")
+    ap.add_argument("--only", default="", help="comma-separated families or names (rope, jello-16)")
     args = ap.parse_args()
     only = [s for s in args.only.split(",") if s]
     print(f"{'scene':<11} {'parts':>7} {'springs':>8} {'step s':>7} {'wall s/s':>9} {'stretch':>7} {'mass kg':>8} {'size m':>6} {'COM drop':>8} {'final box m':>16}  verdict ({args.duration:g} s)")

@@ -254,7 +254,7 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     // The sizes offered, per family: jello-64 is not one of them, and the message says which are.
     bad_input(
         &softstep(&["scene", "jello-64"]),
-        &["jello-64", "jello-N for N from 2 to 32", "cloth-N for N from 2 to 64"],
+        &["jello-64", "jello-N for N from 2 to 24", "cloth-N for N from 2 to 64"],
     );
     bad_input(&softstep(&["run", "box-good", "--edit", "t=3,drag=-1"]), &["--edit", "drag", "≥ 0"]);
     bad_input(&softstep(&["run", "box-good", "--edit", "t=3,wind=1"]), &["--edit", "unknown key `wind`"]);

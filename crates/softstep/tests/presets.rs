@@ -80,11 +80,13 @@ fn every_small_rope_runs_ten_seconds_under_its_own_defaults() {
     every_small_size_runs_ten_seconds("rope");
 }
 
-/// The large sizes cost as N⁴ (the jello: N³ springs, a step ∝ 1/N), so this runs each family's
-/// largest and one between for 2 s; `make presets-sweep` runs all of them for 10 s.
+/// The large sizes cost as N⁴ (the jello: N³ springs, a step ∝ 1/N), so this runs a subset for
+/// 2 s: the cloth's and the rope's largest and one between, and jello-20 (jello-24, the largest,
+/// takes a minute of a busy machine per simulated second); `make presets-sweep` runs every size
+/// offered for 10 s.
 #[test]
 fn large_sizes_run_two_seconds_under_their_own_defaults() {
-    for name in ["jello-24", "cloth-40", "cloth-64", "rope-40", "rope-64"] {
+    for name in ["jello-20", "cloth-40", "cloth-64", "rope-40", "rope-64"] {
         runs_clean(name, 2.0);
     }
 }
