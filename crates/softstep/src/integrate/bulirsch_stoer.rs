@@ -7,7 +7,11 @@
 //!   of H/n (for even n), so Aitken–Neville extrapolation
 //!   `T_{j,k+1} = T_{j,k} + (T_{j,k} − T_{j−1,k}) / ((n_j / n_{j−k})² − 1)` gains two orders a column.
 //! - Step-number sequence n = 2, 4, 6, 8, … (Deuflhard's harmonic sequence ×2), at most 8 rows:
-//!   `T_{k,k}` has order 2k. The error estimate of column k is `|T_{k,k} − T_{k,k−1}|`.
+//!   `T_{k,k}` has order 2k. The error estimate of column k is `|T_{k,k} − T_{k,k−1}|`, trusted
+//!   only when the table converges: a step is accepted on column k only if that estimate is at
+//!   most 1 (in tolerances) and at most 0.1 of column k − 1's, or at most 0.1 outright
+//!   (Deuflhard's convergence monitor,
+//!   Numer. Math. 41, 1983; ODEX checks the same window k − 1, k, k + 1).
 //! - Order and step: after each accepted step, the work per unit step `W_k = A_k / H_k` (A_k the
 //!   evaluations to build row k, `H_k = H · 0.94 (0.65 / err_k)^(1/(2k−1))`) picks the next column
 //!   and step (ODEX's rule: go one column up when that promises less work).
@@ -21,6 +25,13 @@ use crate::ode::control::{error_norm, first_trial, initial_step, keep_trial, pow
 
 /// Most rows of the extrapolation table.
 pub const MAX_ROWS: usize = 8;
+
+/// How much a column's error estimate must fall below the previous column's before a step is
+/// accepted on it: in the asymptotic regime each column gains a factor ~ (H/n)², and only there is
+/// `|T_{k,k} − T_{k,k−1}|` an estimate of the error. Without this test, large steps taken outside
+/// that regime (the apocentre of an eccentric orbit) were accepted on an estimate up to 10× too
+/// small: DETEST D5 ended 2,300 tolerances off at 1e-7 (now ~320, for 6 % more evaluations).
+const CONVERGED: f64 = 0.1;
 
 fn substeps(j: usize) -> usize {
     2 * (j + 1)
@@ -97,7 +108,12 @@ impl Integrator for BulirschStoer {
                     std::mem::swap(&mut cur, &mut nxt);
                 }
                 table[j].copy_from_slice(cur);
-                if tol.error_control && j >= 1 && j + 1 >= self.k_target && errs[j] <= 1.0 {
+                // The estimate is trusted only once the table converges (Deuflhard's convergence
+                // monitor): the new column must gain a factor CONVERGED over the last one — or
+                // be so small that even an estimate CONVERGED times too small meets the tolerance
+                // (near round-off the columns stop gaining).
+                let converging = j >= 1 && (errs[j] <= CONVERGED * errs[j - 1] || errs[j] <= CONVERGED);
+                if tol.error_control && converging && j + 1 >= self.k_target && errs[j] <= 1.0 {
                     accepted_row = Some(j);
                     break;
                 }

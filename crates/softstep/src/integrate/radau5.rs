@@ -57,9 +57,10 @@ use super::{Integrator, Method, Ode, Start, StepError, StepReport, StepResult, W
 use crate::ode::control::{first_trial, initial_step, pow, StepControl};
 use crate::ode::MinStepPolicy;
 
-/// Largest state dimension radau5 factorises densely (a particle world of 200 particles): a
-/// complex LU of this size costs about 4 · 10⁹ flops.
-pub const DENSE_LIMIT: usize = 1200;
+/// Largest state dimension radau5 factorises densely (a particle world of 100 particles): a
+/// real and a complex LU of this size cost about 7 · 10⁸ flops (~0.4 s natively), and a world that
+/// lands refactorises often (jello-5, 750 components, took 127 s for 1 s of simulation).
+pub const DENSE_LIMIT: usize = 600;
 
 const SQ6: f64 = 2.449489742783178;
 const C1: f64 = (4.0 - SQ6) / 10.0;

@@ -10,6 +10,7 @@
 //! - [`work_precision`]: error against right-hand-side evaluations.
 
 pub mod convergence;
+pub mod detest;
 pub mod diagnose;
 pub mod problems;
 pub mod stability;
