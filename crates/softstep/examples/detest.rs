@@ -5,15 +5,10 @@
 //! Run with `cargo run --release -p softstep --example detest [METHOD ...]`.
 
 use softstep::lab::detest::{detest_run, Detest};
-use softstep::Method;
 
 fn main() {
     let names: Vec<String> = std::env::args().skip(1).collect();
-    let methods: Vec<Method> = if names.is_empty() {
-        Method::ALL.iter().copied().filter(|m| m.is_adaptive()).collect()
-    } else {
-        names.iter().map(|n| n.parse().unwrap_or_else(|e| panic!("{e}"))).collect()
-    };
+    let methods = softstep::lab::work_precision::named_or_adaptive(&names).unwrap_or_else(|e| panic!("{e}"));
     for p in Detest::all() {
         let reference = p.reference().expect("the reference run");
         for &m in &methods {

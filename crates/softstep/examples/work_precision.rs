@@ -5,16 +5,11 @@
 //!
 //! Run with `cargo run --release -p softstep --example work_precision [METHOD ...]`.
 
-use softstep::integrate::Method;
 use softstep::lab::work_precision::brusselator;
 
 fn main() {
     let names: Vec<String> = std::env::args().skip(1).collect();
-    let methods: Vec<Method> = if names.is_empty() {
-        Method::ALL.iter().copied().filter(|m| m.is_adaptive()).collect()
-    } else {
-        names.iter().map(|n| n.parse().unwrap_or_else(|e| panic!("{e}"))).collect()
-    };
+    let methods = softstep::lab::work_precision::named_or_adaptive(&names).unwrap_or_else(|e| panic!("{e}"));
     for m in methods {
         for k in 3..=12 {
             let tol = 10f64.powi(-k);

@@ -4,6 +4,8 @@
 //! recipes (`softstep-cli/src/commands/figures/data.rs`) and call these, as do the tests.
 //!
 //! - [`problems`]: the Brusselator, the Kepler problem, linear and nonlinear oscillators, decay;
+//! - [`stiff`]: Robertson, Van der Pol (μ = 10⁶), HIRES, the Brusselator line, for radau5;
+//! - [`detest`]: the DETEST non-stiff test set, for the reliability of every adaptive method;
 //! - [`mod@convergence`]: error at a final time against the step, and the fitted order;
 //! - [`mod@diagnose`]: the column's "halve the step" test and its verdict;
 //! - [`stability`]: the largest stable step on a linear test problem, by bisection;

@@ -66,3 +66,11 @@ pub fn default_parameters(method: Method) -> Vec<f64> {
 pub fn methods() -> Vec<Method> {
     Method::ALL.iter().copied().filter(|m| !m.needs_second_order()).collect()
 }
+
+/// The methods named on an example's command line, or every adaptive method when none is.
+pub fn named_or_adaptive(names: &[String]) -> Result<Vec<Method>, crate::integrate::UnknownMethod> {
+    if names.is_empty() {
+        return Ok(Method::ALL.iter().copied().filter(|m| m.is_adaptive()).collect());
+    }
+    names.iter().map(|n| n.parse()).collect()
+}
