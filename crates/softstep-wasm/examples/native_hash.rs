@@ -29,7 +29,9 @@ fn main() -> ExitCode {
         let steps: u64 = steps.parse().map_err(|e| format!("STEPS: {e}"))?;
         let h: f64 = h.parse().map_err(|e| format!("H: {e}"))?;
         world.set_method(method);
-        let exploded = world.run_steps(steps, h, |_| std::ops::ControlFlow::Continue(())).is_err();
+        // An explosion, as the page's `sim.exploded` (an integrator that stopped is not one).
+        let stop = world.run_steps(steps, h, |_| std::ops::ControlFlow::Continue(())).err();
+        let exploded = stop.is_some_and(|s| s.explosion().is_some());
         Ok(serde_json::json!({
             "scene": scene,
             "method": method.name(),
