@@ -1,7 +1,9 @@
 //! `softstep`: the command line of the softstep engine and integrator laboratory.
 //!
-//! Exit codes: 0 done, 2 bad input (a message names the file, the field and the problem),
-//! 3 the run exploded (the report is still printed).
+//! Exit codes: 0 done, 1 an output could not be written (a full disk, a closed pipe), 2 bad
+//! input or a run over its budget (a message names the file, the field or the flag, and the
+//! problem), 3 the run stopped early (the report is still printed), 128 + N stopped by signal N
+//! (SIGINT, SIGTERM, SIGHUP; temporary files removed).
 
 mod commands;
 mod edits;
@@ -56,12 +58,9 @@ pub fn methods_help() -> String {
 }
 
 fn main() -> ExitCode {
-    // A closed pipe (`softstep scene jello-20 | head`) ends the program quietly, as it ends other
-    // Unix tools, instead of making `println!` panic.
     #[cfg(unix)]
-    // SAFETY: called first, before any thread exists; SIG_DFL is a valid disposition.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    if let Err(e) = output::handle_signals() {
+        return fail(e);
     }
     let cli = Cli::parse();
     let result = match cli.command {
@@ -76,11 +75,21 @@ fn main() -> ExitCode {
         Command::Convergence(args) => commands::convergence::main(args),
         Command::Stability(args) => commands::stability::main(args),
     };
-    match result {
+    // What is still buffered for standard output must reach it, or the command failed.
+    match result.and_then(|code| output::flush_stdout().map(|()| code)) {
         Ok(code) => code,
-        Err(e) => {
-            eprintln!("softstep: {e}");
-            e.exit_code()
-        }
+        Err(e) => fail(e),
     }
+}
+
+/// Reports `e` on standard error (a closed standard error is no reason to panic) and gives its
+/// exit code.
+fn fail(e: error::CliError) -> ExitCode {
+    use std::io::Write;
+    // Names from files may hold control characters: escaped, the message cannot drive the terminal.
+    let message = e.to_string();
+    let shown: String =
+        message.lines().map(|l| output::printable(l).into_owned()).collect::<Vec<_>>().join("\n");
+    let _ = writeln!(std::io::stderr(), "softstep: {shown}");
+    e.exit_code()
 }

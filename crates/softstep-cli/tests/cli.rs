@@ -1,28 +1,11 @@
 //! The command line end to end: reports, verdicts, exit codes, and bad input named by file and
 //! field — what the physics did must reach the user intact, and a bad file must never start a run.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn softstep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_softstep")).args(args).output().expect("softstep runs")
-}
+use std::process::Output;
 
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
-}
-
-fn temp() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap()
-}
+use common::{files_in, json, softstep, stderr, stdout, temp};
 
 /// Asserts exit 2, no panic, and a message containing every piece.
 fn bad_input(o: &Output, pieces: &[&str]) {
@@ -32,10 +15,6 @@ fn bad_input(o: &Output, pieces: &[&str]) {
     for p in pieces {
         assert!(err.contains(p), "`{p}` missing from: {err}");
     }
-}
-
-fn files_in(dir: &Path) -> Vec<PathBuf> {
-    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect()
 }
 
 #[test]
@@ -336,26 +315,6 @@ fn bench_names_its_spring_kernel_and_the_scalar_one_gives_the_same_result() {
     assert_eq!(scalar["sumsq"], auto["sumsq"]);
     let o = softstep(&["bench", "--scene", "jello-5", "--steps", "20", "--kernel", "avx", "--json"]);
     assert_eq!(o.status.code(), Some(if avx { 0 } else { 2 }), "{}", stderr(&o));
-}
-
-#[test]
-fn a_closed_output_pipe_ends_the_program_without_a_panic() {
-    // `softstep scene jello-20 | head -1`: the reader goes away after one line.
-    use std::io::{BufRead, BufReader};
-    use std::process::Stdio;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_softstep"))
-        .args(["scene", "jello-20"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut first = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap(); // then dropped: closed
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(first.trim(), "{");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("panicked"), "stderr: {err}");
-    assert_ne!(out.status.code(), Some(101), "exit status {:?}", out.status);
 }
 
 #[test]

@@ -103,6 +103,7 @@
 //!   IEEE 754 operations only, no fused multiply–adds, and every power in a step-size decision
 //!   from a portable implementation ([`ode::control::pow`]).
 
+pub mod budget;
 pub mod collide;
 pub mod edit;
 pub mod energy;

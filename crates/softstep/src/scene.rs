@@ -257,13 +257,28 @@ impl Scene {
         if path.is_dir() {
             return Err(SceneError::new(&origin, "", "is a directory, not a scene file"));
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::new(&origin, "", format!("cannot read: {e}")))?;
+        let bytes = crate::budget::read_input(path).map_err(|p| SceneError::new(&origin, "", p))?;
+        if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+            return Err(SceneError::new(
+                &origin,
+                "",
+                "starts with a UTF-16 byte-order mark: a scene file is UTF-8 (save it as UTF-8)",
+            ));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            SceneError::new(
+                &origin,
+                "",
+                format!("is not UTF-8 text (byte {} is invalid)", e.utf8_error().valid_up_to()),
+            )
+        })?;
         Scene::from_json(&text, &origin)
     }
 
-    /// Parses and validates scene JSON; `origin` names it in errors.
+    /// Parses and validates scene JSON; `origin` names it in errors. A UTF-8 byte-order mark
+    /// at the start is accepted (some editors write one).
     pub fn from_json(text: &str, origin: &str) -> Result<Scene, SceneError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         if text.trim().is_empty() {
             return Err(SceneError::new(origin, "", "is empty: expected a softstep-scene/1 JSON object"));
         }
@@ -299,6 +314,8 @@ impl Scene {
         if self.particles.is_empty() {
             return err("particles".into(), "a scene needs at least one particle".into());
         }
+        crate::budget::check_scene(self.particles.len() as f64, self.springs.len() as f64)
+            .map_err(|e| SceneError::new(origin, e.unit, format!("{} in the scene: {e}", e.needed)))?;
         let env = &self.environment;
         // The engine's own checks of the constants and settings, its messages under the file's
         // field names.
@@ -343,11 +360,22 @@ impl Scene {
         }
         let x: Vec<DVec3> = self.particles.iter().map(|p| DVec3::from_array(p.position)).collect();
         let v: Vec<DVec3> = self.particles.iter().map(|p| DVec3::from_array(p.velocity)).collect();
-        for sp in &self.springs {
+        for (i, sp) in self.springs.iter().enumerate() {
             // The default rest length is the ends' distance; ends out of range are the model's
             // error to report (add_spring), so no distance is needed for them.
             let ends = x.get(sp.a as usize).zip(x.get(sp.b as usize));
             let rest_length = sp.rest_length.unwrap_or_else(|| ends.map_or(0.0, |(a, b)| a.distance(*b)));
+            if sp.rest_length.is_none() && !rest_length.is_finite() {
+                // A value the user never wrote: name the positions it comes from.
+                return Err(SceneError::new(
+                    origin,
+                    format!("springs[{i}]"),
+                    format!(
+                        "no rest_length given, and the default, the distance between particles[{}].position and particles[{}].position, overflows ({rest_length}): give rest_length, or bring the particles closer",
+                        sp.a, sp.b
+                    ),
+                ));
+            }
             model
                 .add_spring(Spring {
                     a: sp.a,

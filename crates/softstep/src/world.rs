@@ -671,8 +671,9 @@ impl World {
 
     /// Steps the world for `duration` simulated seconds in steps of `dt` (the last one shortened
     /// to land on the end), calling `observe` after every step; an observer that returns `Break`
-    /// ends the run there. The state's last audit is checked too. At most
-    /// [`StepControl::max_steps`] steps.
+    /// ends the run there. The state's last audit is checked too. A run that needs more than
+    /// [`StepControl::max_steps`] steps is refused before its first ([`SolveError::BudgetExhausted`]);
+    /// a `dt` longer than `duration` is one step of `duration`.
     pub fn run(
         &mut self,
         duration: f64,
@@ -689,11 +690,21 @@ impl World {
         }
         let end = self.state.t + duration;
         let budget = self.solver.control().max_steps;
+        // Refused before the first step, not after a billion of them.
+        let needed = crate::budget::steps_needed(duration, dt);
+        if needed > budget as f64 {
+            let error = SolveError::BudgetExhausted { t: self.state.t, steps: needed as u64, budget };
+            return Err(Stop::Failed { time: self.state.t, error });
+        }
+        // The time left below which the run is over: the rounding of summed steps (relative to
+        // the end time), never as much as half the duration, so a step longer than the whole
+        // run is one step of the duration, not none.
+        let slack = (1e-12 * end.abs().max(dt.min(duration))).min(0.5 * duration);
         let done = self.drive(
             budget,
             |w| {
                 let t = w.state.t;
-                (t < end - 1e-12 * dt.max(end.abs())).then(|| dt.min(end - t))
+                (t < end - slack).then(|| dt.min(end - t))
             },
             observe,
         )?;
@@ -702,8 +713,8 @@ impl World {
     }
 
     /// Takes `count` steps of `h` (fewer when one explodes or fails), calling `observe` after
-    /// each; an observer that returns `Break` ends the run there. At most
-    /// [`StepControl::max_steps`] steps.
+    /// each; an observer that returns `Break` ends the run there. A `count` over
+    /// [`StepControl::max_steps`] is refused before the first step.
     pub fn run_steps(
         &mut self,
         count: u64,
@@ -711,8 +722,13 @@ impl World {
         observe: impl FnMut(&World) -> ControlFlow<()>,
     ) -> Result<Finished, Stop> {
         self.check_run("h", h)?;
+        let budget = self.solver.control().max_steps;
+        if count > budget {
+            let error = SolveError::BudgetExhausted { t: self.state.t, steps: count, budget };
+            return Err(Stop::Failed { time: self.state.t, error });
+        }
         let mut taken = 0;
-        self.drive(self.solver.control().max_steps, counted(count, h, &mut taken), observe)
+        self.drive(budget, counted(count, h, &mut taken), observe)
     }
 
     /// A run's step must be finite and positive (the engine's one check).

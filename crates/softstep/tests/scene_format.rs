@@ -138,3 +138,44 @@ fn a_missing_file_or_a_directory_is_named() {
     let e = Scene::load(std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap_err();
     assert!(e.to_string().contains("is a directory"), "{e}");
 }
+
+#[test]
+fn a_utf8_byte_order_mark_is_accepted_and_a_utf16_one_is_named() {
+    let text = softstep::presets::preset("box-good").unwrap().to_json();
+    let with_bom = format!("\u{feff}{text}");
+    assert_eq!(
+        Scene::from_json(&with_bom, "bom.json").unwrap(),
+        Scene::from_json(&text, "plain.json").unwrap()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("utf16.json");
+    let mut bytes = vec![0xFF, 0xFE];
+    bytes.extend(text.encode_utf16().flat_map(|u| u.to_le_bytes()));
+    std::fs::write(&path, bytes).unwrap();
+    let e = Scene::load(&path).unwrap_err();
+    assert!(e.problem.contains("UTF-16 byte-order mark"), "{e}");
+}
+
+#[test]
+fn a_default_rest_length_that_overflows_names_the_positions() {
+    let text = r#"{"format": "softstep-scene/1", "name": "far",
+        "particles": [{"position": [-1e308, 0, 0]}, {"position": [1e308, 0, 0]}],
+        "springs": [{"a": 0, "b": 1, "stiffness": 1, "damping": 0}],
+        "environment": {"box": null}}"#;
+    let e = Scene::from_json(text, "far.json").unwrap_err();
+    assert_eq!(e.path, "springs[0]", "{e}");
+    assert!(e.problem.contains("particles[0].position and particles[1].position"), "{e}");
+    assert!(e.problem.contains("no rest_length given"), "{e}");
+}
+
+#[test]
+fn an_input_file_over_the_size_limit_is_refused_before_it_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("huge.json");
+    // Sparse: no disk is used, and a reader that read it would take seconds.
+    std::fs::File::create(&path).unwrap().set_len(softstep::budget::MAX_INPUT_BYTES + 1).unwrap();
+    let started = std::time::Instant::now();
+    let e = Scene::load(&path).unwrap_err();
+    assert!(e.problem.contains("more than the 268435456 bytes (256 MiB)"), "{e}");
+    assert!(started.elapsed().as_millis() < 100, "refused from its size, not read");
+}

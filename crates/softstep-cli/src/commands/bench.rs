@@ -21,8 +21,11 @@ pub struct Args {
     #[arg(long, default_value = "rk4")]
     pub integrator: Method,
     /// Steps to time (of the scene's max_step).
-    #[arg(long, default_value = "200")]
+    #[arg(long, default_value = "200", value_parser = crate::error::count)]
     pub steps: u64,
+    /// Most steps a benchmark may take: more `--steps` are refused before it starts (exit 2).
+    #[arg(long, value_name = "N", default_value_t = softstep::budget::MAX_STEPS, value_parser = crate::error::count)]
+    pub max_steps: u64,
     /// Worker threads for the force evaluation.
     #[arg(long, default_value = "1")]
     pub threads: usize,
@@ -66,9 +69,9 @@ pub struct Bench {
 
 /// Runs the command.
 pub fn main(args: Args) -> CliResult {
-    if args.steps == 0 {
-        return Err(CliError::Input("--steps: must be at least 1".into()));
-    }
+    softstep::budget::check(args.steps as f64, args.max_steps, "steps").map_err(|e| {
+        CliError::Input(format!("--steps {}: the benchmark {e}: raise --max-steps", args.steps))
+    })?;
     let kernel = match args.kernel {
         KernelChoice::Auto => Kernel::best(),
         KernelChoice::Scalar => Kernel::Scalar,
@@ -78,6 +81,8 @@ pub fn main(args: Args) -> CliResult {
     let loaded = load::scene(&args.scene)?;
     let mut world = loaded.scene.world(&loaded.origin)?;
     world.set_method(args.integrator);
+    let control = softstep::ode::StepControl { max_steps: args.max_steps, ..*world.step_control() };
+    world.set_step_control(control).map_err(|e| CliError::Input(format!("--{}: {}", e.field, e.problem)))?;
     world
         .set_threads(args.threads)
         .map_err(|e| CliError::Input(format!("--threads {}: {e}", args.threads)))?;
@@ -103,15 +108,16 @@ pub fn main(args: Args) -> CliResult {
         sumsq: x.iter().map(|p| p.length_squared()).sum(),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&b).expect("bench serialises"));
+        crate::outln!("{}", serde_json::to_string_pretty(&b).expect("bench serialises"))?;
     } else {
-        println!(
+        crate::outln!(
             "{} {} : {} particles, {} springs, {} steps in {:.4} s: {:.3e} spring evaluations/s, {} kernel (checksum {:.9}, sumsq {:.9})",
-            b.scene, b.integrator, b.particles, b.springs, b.steps, b.seconds, b.spring_evals_per_second, b.kernel, b.checksum, b.sumsq
-        );
+            crate::output::printable(&b.scene), b.integrator, b.particles, b.springs, b.steps, b.seconds, b.spring_evals_per_second, b.kernel, b.checksum, b.sumsq
+        )?;
     }
     if let Some(e) = stopped {
-        eprintln!("softstep: warning: the benchmark run stopped early ({e})");
+        use std::io::Write;
+        let _ = writeln!(std::io::stderr(), "softstep: warning: the benchmark run stopped early ({e})");
     }
     Ok(ExitCode::SUCCESS)
 }

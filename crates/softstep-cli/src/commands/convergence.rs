@@ -33,6 +33,10 @@ pub struct Args {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Most steps the study may take over all its steps (duration / h each, counted before it
+    /// starts): one that needs more is refused (exit 2).
+    #[arg(long, value_name = "N", default_value_t = softstep::budget::MAX_STEPS, value_parser = crate::error::count)]
+    pub max_steps: u64,
 }
 
 /// The `--json` report.
@@ -60,6 +64,13 @@ pub fn main(args: Args) -> CliResult {
     if steps.len() < 2 {
         return Err(CliError::Input("--steps: give at least two steps to fit a slope".into()));
     }
+    let needed: f64 = steps.iter().map(|&h| softstep::budget::steps_needed(args.duration, h)).sum();
+    softstep::budget::check(needed, args.max_steps, "steps").map_err(|e| {
+        CliError::Input(format!(
+            "--duration {} over --steps: the study {e}: raise --max-steps",
+            crate::error::short(args.duration)
+        ))
+    })?;
     let m = scene_convergence(&loaded.scene, args.integrator, args.duration, &steps)
         .map_err(|e| CliError::Input(format!("--integrator {}: {e}", args.integrator)))?;
     let report = Report {
@@ -72,23 +83,26 @@ pub fn main(args: Args) -> CliResult {
         points: m.points,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+        crate::outln!("{}", serde_json::to_string_pretty(&report).expect("report serialises"))?;
     } else {
-        println!(
+        crate::outln!(
             "{} on {} to t = {} s (walls ignored; reference: bulirsch-stoer at 1e-14)",
-            report.integrator, report.scene, report.duration
-        );
-        println!("{:>12} {:>14} {:>12}", "h (s)", "error", "evaluations");
+            report.integrator,
+            crate::output::printable(&report.scene),
+            report.duration
+        )?;
+        crate::outln!("{:>12} {:>14} {:>12}", "h (s)", "error", "evaluations")?;
         for p in &report.points {
-            println!("{:>12.6e} {:>14.6e} {:>12}", p.h, p.error, p.evaluations);
+            crate::outln!("{:>12.6e} {:>14.6e} {:>12}", p.h, p.error, p.evaluations)?;
         }
-        println!("measured order {:.3} (nominal {})", report.measured_order, report.nominal_order);
+        crate::outln!("measured order {:.3} (nominal {})", report.measured_order, report.nominal_order)?;
         if report.at_round_off {
-            println!(
+            crate::outln!(
                 "note: every error is at round-off: {} moves too simply in {} s (free fall, no deformation) \
                  for the slope to mean anything; give it a deforming start or a longer --duration",
-                report.scene, report.duration
-            );
+                crate::output::printable(&report.scene),
+                report.duration
+            )?;
         }
     }
     Ok(ExitCode::SUCCESS)

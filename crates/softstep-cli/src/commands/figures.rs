@@ -26,6 +26,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::error::{CliError, CliResult};
+use crate::output::OutputFile;
 use data::{DAMPING_RATIO, STABILITY_CAP};
 
 /// Names of the figures, in the order they are made.
@@ -290,28 +291,53 @@ pub struct Written {
     pub data: serde_json::Value,
 }
 
-/// Renders `chart` to `DIR/NAME.svg` and `DIR/NAME.png` (each written to a temporary name and
-/// renamed into place when complete).
-pub fn write_chart(dir: &Path, name: &str, chart: &Chart) -> Result<(PathBuf, PathBuf), CliError> {
+/// The two files of one figure, opened before any figure is computed (see [`main`]).
+pub struct FigureFiles {
+    /// `DIR/NAME.svg` and its output.
+    pub svg: (PathBuf, OutputFile),
+    /// `DIR/NAME.png` and its output.
+    pub png: (PathBuf, OutputFile),
+}
+
+impl FigureFiles {
+    /// Opens `DIR/NAME.svg` and `DIR/NAME.png` for writing.
+    pub fn create(dir: &Path, name: &str) -> Result<Self, CliError> {
+        let open = |ext: &str| -> Result<(PathBuf, OutputFile), CliError> {
+            let path = dir.join(format!("{name}.{ext}"));
+            let file = OutputFile::create(&path)?;
+            Ok((path, file))
+        };
+        Ok(FigureFiles { svg: open("svg")?, png: open("png")? })
+    }
+}
+
+/// Renders `chart` into its two files (each complete before it is renamed into place).
+pub fn write_chart(files: FigureFiles, chart: &Chart) -> Result<(PathBuf, PathBuf), CliError> {
     const SIZE: (u32, u32) = (1000, 680);
-    let svg_path = dir.join(format!("{name}.svg"));
-    let png_path = dir.join(format!("{name}.png"));
+    let FigureFiles { svg: (svg_path, mut svg_file), png: (png_path, mut png_file) } = files;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         draw(&root, chart).map_err(|e| CliError::file(&svg_path, format!("cannot draw: {e}")))?;
     }
-    crate::output::write_text(&svg_path, &svg)?;
-    let temp = dir.join(format!(".{name}.partial-{}.png", std::process::id()));
-    let drawn = {
-        let root = BitMapBackend::new(&temp, SIZE).into_drawing_area();
-        draw(&root, chart)
-    };
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&temp);
-        return Err(CliError::file(&png_path, format!("cannot draw: {e}")));
+    svg_file.write_all(svg.as_bytes())?;
+    svg_file.commit()?;
+    let mut rgb = vec![0u8; SIZE.0 as usize * SIZE.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+        draw(&root, chart).map_err(|e| CliError::file(&png_path, format!("cannot draw: {e}")))?;
     }
-    std::fs::rename(&temp, &png_path).map_err(|e| CliError::file(&png_path, format!("cannot write: {e}")))?;
+    let mut png = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut png),
+        &rgb,
+        SIZE.0,
+        SIZE.1,
+        image::ColorType::Rgb8,
+    )
+    .map_err(|e| CliError::file(&png_path, format!("cannot encode: {e}")))?;
+    png_file.write_all(&png)?;
+    png_file.commit()?;
     Ok((svg_path, png_path))
 }
 
@@ -513,17 +539,23 @@ pub fn main(args: Args) -> CliResult {
             return Err(CliError::Input(format!("--only {n}: unknown figure (known: {})", NAMES.join(", "))));
         }
     }
+    if args.out.as_os_str() == "-" {
+        return Err(CliError::Input("--out -: figures are files in a folder, not standard output".into()));
+    }
     if args.out.exists() && !args.out.is_dir() {
         return Err(CliError::file(&args.out, "is not a directory"));
     }
     std::fs::create_dir_all(&args.out)
         .map_err(|e| CliError::file(&args.out, format!("cannot create: {e}")))?;
+    // Every file is opened before the first figure is computed: a path that cannot be written
+    // fails the command now, not after minutes of work.
+    let files = names.iter().map(|n| FigureFiles::create(&args.out, n)).collect::<Result<Vec<_>, _>>()?;
     let mut written = Vec::new();
-    for name in &names {
+    for (name, files) in names.iter().zip(files) {
         let (c, data) = figure(name)?;
-        let (svg, png) = write_chart(&args.out, name, &c)?;
+        let (svg, png) = write_chart(files, &c)?;
         if !args.json {
-            println!("{name}: {} and {} — {}", svg.display(), png.display(), c.title);
+            crate::outln!("{name}: {} and {} — {}", svg.display(), png.display(), c.title)?;
         }
         written.push(Written {
             name: name.clone(),
@@ -535,7 +567,7 @@ pub fn main(args: Args) -> CliResult {
     }
     if args.json {
         let out = serde_json::json!({ "out": args.out.display().to_string(), "figures": written });
-        println!("{}", serde_json::to_string_pretty(&out).expect("figures serialise"));
+        crate::outln!("{}", serde_json::to_string_pretty(&out).expect("figures serialise"))?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,16 +1,15 @@
 //! `softstep run`: simulate a scene, report, optionally write the trajectory and final state.
 
-use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
-use softstep::{Method, Scene, World};
+use softstep::{budget, Method, Scene, World};
 
-use crate::error::{positive_seconds, CliError, CliResult};
-use crate::output::AtomicFile;
+use crate::error::{positive_seconds, short, CliError, CliResult};
+use crate::output::{self, OutputFile};
 use crate::runner::{simulate_with_edits, Outcome};
 use crate::{hull, load};
 
@@ -53,6 +52,14 @@ pub struct Args {
     /// Absolute tolerance of adaptive methods, m and m/s.
     #[arg(long, value_parser = crate::error::positive)]
     pub atol: Option<f64>,
+    /// Most steps the run may take: a run that needs more (duration / dt) is refused before it
+    /// starts (exit 2).
+    #[arg(long, value_name = "N", default_value_t = softstep::budget::MAX_STEPS, value_parser = crate::error::count)]
+    pub max_steps: u64,
+    /// Largest CSV trajectory, bytes (suffixes k, M, G, T: powers of 1000), estimated before the
+    /// run at 25 bytes a number: a larger one is refused before it starts (exit 2).
+    #[arg(long, value_name = "BYTES", default_value = "1G", value_parser = crate::error::bytes)]
+    pub max_output: u64,
 }
 
 /// The `--json` report.
@@ -121,14 +128,30 @@ pub fn main(args: Args) -> CliResult {
     control.max_step = args.dt.unwrap_or(control.max_step);
     control.rtol = args.rtol.unwrap_or(control.rtol);
     control.atol = args.atol.unwrap_or(control.atol);
+    control.max_steps = args.max_steps;
     world.set_step_control(control).map_err(|e| CliError::Input(format!("--{}: {}", e.field, e.problem)))?;
     let dt = control.max_step;
+    check_budgets(&args, &world, dt)?;
     let initial_hull = hull::volume(world.state().x());
     let mut schedule = args.edit.clone();
     schedule.sort_by(|a, b| a.t.total_cmp(&b.t));
     check_schedule(&loaded, &schedule, args.duration)?;
 
-    let mut csv = args.out.as_deref().map(AtomicFile::create).transpose()?;
+    // Every output is opened before the first step: a bad second path fails now, not after the
+    // run has written the first.
+    let outputs: Vec<(&str, &Path)> = [("--out", &args.out), ("--save-final", &args.save_final)]
+        .into_iter()
+        .filter_map(|(flag, p)| Some((flag, p.as_deref()?)))
+        .collect();
+    output::check_distinct(&outputs)?;
+    let mut csv = args.out.as_deref().map(OutputFile::create).transpose()?;
+    let final_file = args.save_final.as_deref().map(OutputFile::create).transpose()?;
+    let to_stdout = csv.iter().chain(&final_file).any(OutputFile::is_stdout);
+    if to_stdout && args.json {
+        return Err(CliError::Input(
+            "--json and an output of `-` would both write standard output: give the output a file".into(),
+        ));
+    }
     let mut trajectory = csv.as_mut().map(|f| Trajectory::new(f, &world, args.every));
     let progress = Progress::new(args.duration);
     let outcome = simulate_with_edits(&mut world, dt, args.duration, &schedule, |w| {
@@ -144,16 +167,21 @@ pub fn main(args: Args) -> CliResult {
     if let Some(f) = csv {
         f.commit()?;
     }
-    if let Some(path) = &args.save_final {
+    if let Some(mut f) = final_file {
         let scene = Scene::from_world(&loaded.scene.name, loaded.scene.description.clone(), &world);
-        crate::output::write_text(path, &scene.to_json())?;
+        f.write_all(scene.to_json().as_bytes())?;
+        f.commit()?;
     }
 
     let report = report(&loaded.scene.name, &world, dt, args.duration, initial_hull, &outcome);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+        crate::outln!("{}", serde_json::to_string_pretty(&report).expect("report serialises"))?;
+    } else if to_stdout {
+        // Standard output holds the data: the summary goes beside it, to standard error.
+        use std::io::Write;
+        let _ = write!(std::io::stderr(), "{}", summary(&report));
     } else {
-        print_summary(&report);
+        output::stdout_text(&summary(&report))?;
     }
     Ok(if report.exploded || report.failed { ExitCode::from(3) } else { ExitCode::SUCCESS })
 }
@@ -176,6 +204,31 @@ fn check_schedule(
         for e in &s.edits {
             e.apply(&mut trial).map_err(|err| CliError::Input(format!("--edit t={}: {err}", s.t)))?;
         }
+    }
+    Ok(())
+}
+
+/// The run's budgets, checked before anything is written: its steps (`--max-steps`) and its
+/// trajectory's size (`--max-output`).
+fn check_budgets(args: &Args, world: &World, dt: f64) -> Result<(), CliError> {
+    let steps = budget::steps_needed(args.duration, dt);
+    budget::check(steps, args.max_steps, "steps").map_err(|e| {
+        CliError::Input(format!(
+            "--duration {} at dt = {} s: the run {e}: raise --max-steps, or shorten the run or lengthen the step",
+            short(args.duration),
+            short(dt)
+        ))
+    })?;
+    if let Some(out) = &args.out {
+        let rows = 1.0 + args.every.map_or(steps, |every| steps.min((args.duration / every).ceil() + 1.0));
+        let columns = 7.0 + 6.0 * world.model().len() as f64;
+        budget::check(rows * columns * 25.0, args.max_output, "bytes").map_err(|e| {
+            CliError::Input(format!(
+                "--out {}: the trajectory ({} rows of {columns} numbers) {e}: raise --max-output, or sample less often with --every",
+                out.display(),
+                short(rows)
+            ))
+        })?;
     }
     Ok(())
 }
@@ -230,41 +283,50 @@ pub fn report(
     }
 }
 
-fn print_summary(r: &Report) {
-    println!(
+/// The human-readable summary of a report.
+fn summary(r: &Report) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let scene = output::printable(&r.scene);
+    let _ = writeln!(
+        s,
         "{} with {} at dt = {} s for {} s: {} steps, {} force evaluations",
-        r.scene, r.integrator, r.dt, r.duration, r.steps, r.force_evaluations
+        scene, r.integrator, r.dt, r.duration, r.steps, r.force_evaluations
     );
-    println!(
+    let _ = writeln!(
+        s,
         "integrator steps: {} accepted, {} rejected, step range {:.3e} .. {:.3e} s; {} solver iterations",
         r.accepted_steps, r.rejected_steps, r.smallest_step_taken, r.largest_step_taken, r.solver_iterations
     );
     let why = r.reason.as_deref().unwrap_or("");
-    match (r.exploded_at, r.failed_at) {
-        (Some(t), _) => println!("EXPLODED at t = {t:.4} s: {why}"),
-        (_, Some(t)) => println!("STOPPED at t = {t:.4} s: {why}"),
-        _ => println!("stable: no explosion"),
-    }
-    println!(
+    let _ = match (r.exploded_at, r.failed_at) {
+        (Some(t), _) => writeln!(s, "EXPLODED at t = {t:.4} s: {why}"),
+        (_, Some(t)) => writeln!(s, "STOPPED at t = {t:.4} s: {why}"),
+        _ => writeln!(s, "stable: no explosion"),
+    };
+    let _ = writeln!(
+        s,
         "energy: initial {:.6e} J, final {:.6e} J, max {:.6e} J, dissipated {:.6e} J, external work {:.6e} J",
         r.energy.initial, r.energy.r#final, r.energy.max, r.energy.dissipated, r.energy.external_work
     );
-    println!(
+    let _ = writeln!(
+        s,
         "largest stretch {:.4}; hull volume {:.6} -> {:.6} m³; {:.3} s wall; state {}",
         r.largest_stretch_seen, r.hull_volume.initial, r.hull_volume.r#final, r.wall_seconds, r.state_hash
     );
+    s
 }
 
 /// The CSV trajectory writer.
 struct Trajectory<'a> {
-    file: &'a mut AtomicFile,
+    file: &'a mut OutputFile,
     every: Option<f64>,
     next: f64,
-    error: Option<std::io::Error>,
+    error: Option<CliError>,
 }
 
 impl<'a> Trajectory<'a> {
-    fn new(file: &'a mut AtomicFile, world: &World, every: Option<f64>) -> Self {
+    fn new(file: &'a mut OutputFile, world: &World, every: Option<f64>) -> Self {
         let mut header = String::from("time");
         for i in 0..world.model().len() {
             for c in ["x", "y", "z", "vx", "vy", "vz"] {
@@ -280,9 +342,7 @@ impl<'a> Trajectory<'a> {
 
     fn write(&mut self, bytes: &[u8]) {
         if self.error.is_none() {
-            if let Err(e) = self.file.writer().write_all(bytes) {
-                self.error = Some(e);
-            }
+            self.error = self.file.write_all(bytes).err();
         }
     }
 
@@ -313,10 +373,7 @@ impl<'a> Trajectory<'a> {
     }
 
     fn finish(self) -> Result<(), CliError> {
-        match self.error {
-            Some(e) => Err(CliError::Input(format!("cannot write the trajectory: {e}"))),
-            None => Ok(()),
-        }
+        self.error.map_or(Ok(()), Err)
     }
 }
 

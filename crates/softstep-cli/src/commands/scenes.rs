@@ -17,15 +17,15 @@ pub struct SceneArgs {
 /// Lists the presets.
 pub fn list() -> CliResult {
     for (name, what) in PRESETS {
-        println!("{name:<12} {what}");
+        crate::outln!("{name:<12} {what}")?;
     }
-    println!("\nKept as files under scenes/: {}", FILE_PRESETS.join(", "));
+    crate::outln!("\nKept as files under scenes/: {}", FILE_PRESETS.join(", "))?;
     Ok(ExitCode::SUCCESS)
 }
 
 /// Prints one scene as JSON.
 pub fn show(args: SceneArgs) -> CliResult {
     let loaded = load::scene(&args.scene)?;
-    print!("{}", loaded.scene.to_json());
+    crate::output::stdout_text(&loaded.scene.to_json())?;
     Ok(ExitCode::SUCCESS)
 }

@@ -57,10 +57,10 @@ pub fn main(args: Args) -> CliResult {
         ],
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+        crate::outln!("{}", serde_json::to_string_pretty(&report).expect("report serialises"))?;
     } else {
         let show = |v: Option<f64>| v.map_or_else(|| "unbounded".to_string(), |x| format!("{x:.4}"));
-        println!("{}: largest stable h·|λ| (bisection, 5000 steps)", report.integrator);
+        crate::outln!("{}: largest stable h·|λ| (bisection, 5000 steps)", report.integrator)?;
         for l in &report.limits {
             let problem = match l.problem {
                 "real-axis" => "real axis (v' = −v)".to_string(),
@@ -68,7 +68,7 @@ pub fn main(args: Args) -> CliResult {
                 _ => format!("damped oscillator (ζ = {DAMPING_RATIO})"),
             };
             let theory = l.theory.map_or_else(|| "—".to_string(), |x| format!("{x:.4}"));
-            println!("  {problem:<34} measured {:>10}   theory {theory:>8}", show(l.measured));
+            crate::outln!("  {problem:<34} measured {:>10}   theory {theory:>8}", show(l.measured))?;
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -98,6 +98,14 @@ fn trial(scene: &Scene, origin: &str, method: Method, dt: f64, duration: f64) ->
     })
 }
 
+/// The most steps a diagnosis at `dt` for `duration` can take, summed over its trials (every
+/// halving, then every bisection at the smallest halved step): a budget check before it starts.
+pub fn steps_needed(dt: f64, duration: f64) -> f64 {
+    let halved: f64 =
+        (0..=HALVINGS).map(|k| crate::budget::steps_needed(duration, dt / (1u64 << k) as f64)).sum();
+    halved + BISECTIONS as f64 * crate::budget::steps_needed(duration, dt / (1u64 << HALVINGS) as f64)
+}
+
 /// Diagnoses `method` at step `dt` on `scene` with trials of `duration` simulated seconds; a bad
 /// scene or step is an error naming the field (`simulation.max_step` for `dt`).
 pub fn diagnose(

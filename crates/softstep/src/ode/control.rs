@@ -158,21 +158,24 @@ pub fn check_positive(x: f64) -> Result<(), String> {
 }
 
 /// The scaled RMS norm of an error estimate `err` between `y0` and `y1`. Non-finite errors give
-/// ∞ (reject).
+/// ∞ (reject); finite ones give a finite norm, even when tolerances far below the state's scale
+/// make the squares overflow (then the sum is rescaled by its largest term), so a step-size
+/// underflow there reports a number, not a state that was never non-finite.
 pub fn error_norm(err: &[f64], y0: &[f64], y1: &[f64], tol: &StepControl) -> f64 {
     let n = err.len().max(1) as f64;
-    let mut s = 0.0;
-    for ((&e, &a), &b) in err.iter().zip(y0).zip(y1) {
-        let sc = tol.atol + tol.rtol * a.abs().max(b.abs());
-        let r = e / sc;
-        s += r * r;
-    }
+    let ratios =
+        || err.iter().zip(y0).zip(y1).map(|((&e, &a), &b)| e / (tol.atol + tol.rtol * a.abs().max(b.abs())));
+    let s: f64 = ratios().map(|r| r * r).sum();
     let e = (s / n).sqrt();
     if e.is_finite() {
-        e
-    } else {
-        f64::INFINITY
+        return e;
     }
+    let largest = ratios().fold(0.0, |m: f64, r| m.max(r.abs()));
+    if !ratios().all(f64::is_finite) || largest == 0.0 {
+        return f64::INFINITY;
+    }
+    let scaled: f64 = ratios().map(|r| (r / largest) * (r / largest)).sum();
+    largest * (scaled / n).sqrt()
 }
 
 /// Hairer's starting step for a method of order `order`, at most `h_max`: one evaluation of f.
