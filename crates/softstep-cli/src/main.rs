@@ -52,10 +52,21 @@ enum Command {
     Stability(commands::stability::Args),
 }
 
-/// The integrators, from the engine's one table of their facts (for `--help`).
+/// The integrators, from the engine's one table of their facts (for `--help`), and the exit
+/// codes.
 pub fn methods_help() -> String {
-    format!("Integrators (--integrator NAME):\n{}", softstep::integrate::help_table())
+    format!("Integrators (--integrator NAME):\n{}\n{EXIT_CODES}", softstep::integrate::help_table())
 }
+
+/// Exit codes, budgets and signals (for `--help`; the README says the same).
+const EXIT_CODES: &str = "\
+Exit codes: 0 done; 1 an output could not be written (full disk, file-size limit, closed pipe);
+2 bad input, or a run over its budget (refused before it starts); 3 the run exploded or its
+integrator could not go on (the report is still printed); 128+N stopped by signal N (SIGINT,
+SIGTERM, SIGHUP: temporary files removed, no output half-written).
+Budgets: --max-steps (default 1e8 steps; run, bench, diagnose, convergence), --max-output
+(default 1G of CSV for run --out); input files up to 256 MiB; scenes up to 1e7 particles and
+5e7 springs. `-` as an output file is standard output.";
 
 fn main() -> ExitCode {
     #[cfg(unix)]

@@ -354,3 +354,19 @@ fn an_edit_schedule_is_booked_as_edit_work_not_flagged_as_an_explosion() {
     assert_eq!(code, Some(3), "{r}");
     assert_eq!(r["exploded"], true);
 }
+
+#[test]
+fn a_run_continued_from_its_saved_final_state_ends_in_the_same_bits() {
+    let dir = temp();
+    let fin = dir.path().join("half.json");
+    let run = |scene: &str, duration: &str, extra: &[&str]| {
+        let mut args = vec!["run", scene, "--integrator", "rk4", "--dt", "0.0078125", "--duration", duration];
+        args.extend_from_slice(extra);
+        args.push("--json");
+        json(&softstep(&args))
+    };
+    let whole = run("diamond", "4", &[]);
+    run("diamond", "2", &["--save-final", fin.to_str().unwrap()]);
+    let resumed = run(fin.to_str().unwrap(), "2", &[]);
+    assert_eq!(resumed["state_hash"], whole["state_hash"], "time, positions and velocities bit for bit");
+}

@@ -137,6 +137,14 @@ pub struct SimulationDef {
     /// Explosion detector: largest spring length over rest length. Default 10.
     #[serde(default = "default_max_stretch")]
     pub max_stretch: f64,
+    /// Simulated time of the particles' state, s (`--save-final` writes it, so a continued run
+    /// goes on from there). Default 0 (not written when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub time: f64,
+}
+
+fn is_zero(t: &f64) -> bool {
+    *t == 0.0
 }
 
 fn one() -> f64 {
@@ -217,6 +225,7 @@ impl SimulationDef {
             fixed_step: s.fixed_step,
             energy_tolerance: s.audit.energy_tolerance,
             max_stretch: s.audit.max_stretch,
+            time: 0.0,
         }
     }
 
@@ -327,6 +336,9 @@ impl Scene {
             .settings()
             .validate()
             .map_err(|e| SceneError::new(origin, format!("simulation.{}", e.field), e.problem))?;
+        if !self.simulation.time.is_finite() {
+            return err("simulation.time".into(), format!("must be finite, got {}", self.simulation.time));
+        }
         for (i, p) in self.particles.iter().enumerate() {
             finite_vec(origin, format_args!("particles[{i}].position"), p.position)?;
             finite_vec(origin, format_args!("particles[{i}].velocity"), p.velocity)?;
@@ -386,7 +398,9 @@ impl Scene {
                 })
                 .map_err(to_err)?;
         }
-        Ok((model, State::new(&x, &v), self.simulation.integrator, self.simulation.settings()))
+        let mut state = State::new(&x, &v);
+        state.t = self.simulation.time;
+        Ok((model, state, self.simulation.integrator, self.simulation.settings()))
     }
 
     /// A world ready to step.
@@ -426,7 +440,10 @@ impl Scene {
             particles,
             springs,
             environment: EnvironmentDef::from(model.env()),
-            simulation: SimulationDef::new(world.method(), &world.settings()),
+            simulation: SimulationDef {
+                time: state.t,
+                ..SimulationDef::new(world.method(), &world.settings())
+            },
         }
     }
 

@@ -153,7 +153,7 @@ pub fn main(args: Args) -> CliResult {
         ));
     }
     let mut trajectory = csv.as_mut().map(|f| Trajectory::new(f, &world, args.every));
-    let progress = Progress::new(args.duration);
+    let progress = Progress::new(world.state().t, args.duration);
     let outcome = simulate_with_edits(&mut world, dt, args.duration, &schedule, |w| {
         if let Some(t) = &mut trajectory {
             t.sample(w);
@@ -381,16 +381,19 @@ impl<'a> Trajectory<'a> {
 struct Progress {
     bar: ProgressBar,
     started: Instant,
+    /// Simulated time at the start (a scene saved mid-run starts late), s.
+    start: f64,
     duration: f64,
     terminal: bool,
 }
 
 impl Progress {
-    fn new(duration: f64) -> Self {
+    fn new(start: f64, duration: f64) -> Self {
         let bar = ProgressBar::hidden();
         Progress {
             bar,
             started: Instant::now(),
+            start,
             duration,
             terminal: std::io::IsTerminal::is_terminal(&std::io::stderr()),
         }
@@ -408,8 +411,8 @@ impl Progress {
                     .expect("valid template"),
             );
         }
-        self.bar.set_position((1000.0 * t / self.duration) as u64);
-        self.bar.set_message(format!("{t:.2} s"));
+        self.bar.set_position((1000.0 * (t - self.start) / self.duration) as u64);
+        self.bar.set_message(format!("{:.2} s", t - self.start));
     }
 
     fn finish(&self) {

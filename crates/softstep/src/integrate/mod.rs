@@ -236,6 +236,19 @@ impl Method {
         matches!(self, Method::AdamsBashforthMoulton)
     }
 
+    /// True for the methods that carry memory from one step to the next — an adaptive
+    /// controller's next step and error history, the multistep history, the implicit methods'
+    /// last Δv (their linear solve's initial guess) — which a scene file does not record: a run
+    /// continued from a saved scene restarts it (as after a wall contact or an edit). Costs: an
+    /// adaptive method re-estimates its first step (one force evaluation) and its error memory;
+    /// adams-bashforth-moulton takes its RK4 starter steps again; an implicit method's first
+    /// solve starts from zero (a few more conjugate-gradient iterations). Its bits after the save
+    /// point then differ from the uninterrupted run's within the method's tolerance; every other
+    /// method continues bit for bit (`tests/resume.rs`).
+    pub fn keeps_memory(self) -> bool {
+        self.is_adaptive() || self.is_multistep() || self.is_implicit()
+    }
+
     /// True for the methods that need the second-order view `y = [x, v]`.
     pub fn needs_second_order(self) -> bool {
         matches!(self, Method::SymplecticEuler | Method::Verlet) || self.is_implicit()
