@@ -748,9 +748,15 @@ impl World {
         mut observe: impl FnMut(&World) -> ControlFlow<()>,
     ) -> Result<Finished, Stop> {
         let mut steps = 0;
+        // An adaptive method may take many integrator steps in one world step: they count too
+        // (a fixed-step method's contact splits, at most MAX_CONTACT_EVENTS a step, do not).
+        let accepted_before = self.stats.accepted_steps;
+        let adaptive = self.method.is_adaptive();
         while let Some(h) = next(self) {
-            if steps == budget {
-                let error = SolveError::BudgetExhausted { t: self.state.t, steps, budget };
+            let substeps = if adaptive { self.stats.accepted_steps - accepted_before } else { 0 };
+            if steps == budget || substeps > budget {
+                let error =
+                    SolveError::BudgetExhausted { t: self.state.t, steps: steps.max(substeps), budget };
                 return Err(Stop::Failed { time: self.state.t, error });
             }
             self.step(h)?;

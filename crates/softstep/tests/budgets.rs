@@ -62,3 +62,17 @@ fn budgets_refuse_what_overflows_and_name_both_numbers() {
     let e = budget::check_scene(20_000.0, 20_000.0 * 19_999.0 / 2.0).unwrap_err();
     assert_eq!(e.to_string(), "needs 199990000 springs, more than the budget of 50000000 springs");
 }
+
+#[test]
+fn an_adaptive_methods_substeps_count_against_the_step_budget() {
+    // 100 world steps of 0.01 s, each split by dormand-prince at a tight tolerance into several.
+    let mut w = common::world(&common::wobbling_brick(), Method::DormandPrince);
+    let tight = StepControl { max_steps: 100, ..StepControl::tolerances(1e-12, 1e-12) };
+    w.set_step_control(tight).unwrap();
+    let stop = w.run(1.0, 0.01, |_| ControlFlow::Continue(())).unwrap_err();
+    assert!(
+        matches!(stop, Stop::Failed { error: SolveError::BudgetExhausted { budget: 100, .. }, .. }),
+        "{stop:?}"
+    );
+    assert!(w.stats().accepted_steps > 100 && w.stats().steps < 100, "{:?}", w.stats());
+}

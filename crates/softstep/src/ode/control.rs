@@ -59,8 +59,9 @@ pub struct StepControl {
     pub error_control: bool,
     /// Most steps one run may take: accepted steps of one [`super::Solver::integrate`] call
     /// (of each interval of [`super::Solver::solve_at`]), world steps of one [`crate::World::run`]
-    /// or [`crate::World::run_steps`] (not [`crate::World::advance`], which has its frame budget).
-    /// Default 10⁹.
+    /// or [`crate::World::run_steps`] — and, there, the integrator steps an adaptive method takes
+    /// inside them — (not [`crate::World::advance`], which has its frame budget). A world run
+    /// that needs more world steps is refused before its first. Default 10⁹.
     pub max_steps: u64,
     /// Newton iterations of the implicit methods (0: the method's default; 1: one linearised step,
     /// Baraff–Witkin). Default 0.
