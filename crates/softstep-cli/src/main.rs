@@ -55,7 +55,7 @@ enum Command {
 /// The integrators, from the engine's one table of their facts (for `--help`), and the exit
 /// codes.
 pub fn methods_help() -> String {
-    format!("Integrators (--integrator NAME):\n{}\n{EXIT_CODES}", softstep::integrate::help_table())
+    format!("Integrators (--integrator NAME):\n{}\n\n{EXIT_CODES}", softstep::integrate::help_table())
 }
 
 /// Exit codes, budgets and signals (for `--help`; the README says the same).

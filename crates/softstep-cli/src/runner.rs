@@ -13,6 +13,8 @@ pub struct Outcome {
     pub stop: Option<Stop>,
     /// Wall-clock seconds spent stepping.
     pub wall_seconds: f64,
+    /// The observer ended the run early (an output that could not be written).
+    pub interrupted: bool,
 }
 
 impl Outcome {
@@ -29,14 +31,14 @@ pub fn simulate_with_edits(
     dt: f64,
     duration: f64,
     schedule: &[crate::edits::Scheduled],
-    mut on_step: impl FnMut(&World),
+    mut on_step: impl FnMut(&World) -> ControlFlow<()>,
 ) -> Outcome {
     let start = world.state().t;
     let mut wall_seconds = 0.0;
     for s in schedule {
         let segment = simulate(world, dt, start + s.t - world.state().t, &mut on_step);
         wall_seconds += segment.wall_seconds;
-        if segment.stop.is_some() {
+        if segment.stop.is_some() || segment.interrupted {
             return Outcome { wall_seconds, ..segment };
         }
         for e in &s.edits {
@@ -48,14 +50,18 @@ pub fn simulate_with_edits(
 }
 
 /// Steps `world` with steps of `dt` (the last one shortened to land on `duration`) until its time
-/// reaches `duration` or it stops. `on_step` runs after every successful step.
-pub fn simulate(world: &mut World, dt: f64, duration: f64, mut on_step: impl FnMut(&World)) -> Outcome {
+/// reaches `duration`, it stops, or `on_step` (run after every successful step) says `Break`.
+pub fn simulate(
+    world: &mut World,
+    dt: f64,
+    duration: f64,
+    on_step: impl FnMut(&World) -> ControlFlow<()>,
+) -> Outcome {
     let start = Instant::now();
-    let stop = world
-        .run(duration, dt, |w| {
-            on_step(w);
-            ControlFlow::Continue(())
-        })
-        .err();
-    Outcome { stop, wall_seconds: start.elapsed().as_secs_f64() }
+    let result = world.run(duration, dt, on_step);
+    let wall_seconds = start.elapsed().as_secs_f64();
+    match result {
+        Ok(done) => Outcome { stop: None, wall_seconds, interrupted: done.interrupted },
+        Err(stop) => Outcome { stop: Some(stop), wall_seconds, interrupted: false },
+    }
 }

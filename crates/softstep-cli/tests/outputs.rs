@@ -147,7 +147,8 @@ fn a_file_size_limit_ends_the_run_with_a_message_and_no_partial_file() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("t.csv");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_softstep"));
-    cmd.args(["run", "box-good", "--duration", "10", "--out", s(&csv)]);
+    // 10⁷ steps (seconds of work) that must stop at the first failed write.
+    cmd.args(["run", "box-good", "--duration", "1e5", "--max-output", "1T", "--out", s(&csv)]);
     // SAFETY: setrlimit is async-signal-safe; it only lowers this child's file-size limit.
     unsafe {
         cmd.pre_exec(|| {
@@ -158,7 +159,9 @@ fn a_file_size_limit_ends_the_run_with_a_message_and_no_partial_file() {
             Ok(())
         });
     }
+    let started = Instant::now();
     let o = cmd.output().unwrap();
+    assert!(started.elapsed() < Duration::from_secs(2), "the run stopped at the failed write");
     assert_eq!(
         o.status.code(),
         Some(1),

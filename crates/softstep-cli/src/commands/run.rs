@@ -1,5 +1,6 @@
 //! `softstep run`: simulate a scene, report, optionally write the trajectory and final state.
 
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -155,10 +156,14 @@ pub fn main(args: Args) -> CliResult {
     let mut trajectory = csv.as_mut().map(|f| Trajectory::new(f, &world, args.every));
     let progress = Progress::new(world.state().t, args.duration);
     let outcome = simulate_with_edits(&mut world, dt, args.duration, &schedule, |w| {
-        if let Some(t) = &mut trajectory {
-            t.sample(w);
-        }
         progress.tick(w.state().t);
+        // A trajectory that cannot be written (a full disk) ends the run at once.
+        let written = trajectory.as_mut().is_none_or(|t| t.sample(w));
+        if written {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
+        }
     });
     progress.finish();
     if let Some(t) = trajectory {
@@ -346,11 +351,12 @@ impl<'a> Trajectory<'a> {
         }
     }
 
-    fn sample(&mut self, world: &World) {
+    /// Writes a row when one is due; false once a write has failed.
+    fn sample(&mut self, world: &World) -> bool {
         let t = world.state().t;
         if let Some(every) = self.every {
             if t + 1e-9 * every < self.next {
-                return;
+                return self.error.is_none();
             }
             self.next += every * ((t - self.next) / every).floor().max(0.0) + every;
         }
@@ -370,6 +376,7 @@ impl<'a> Trajectory<'a> {
             a.external_work
         ));
         self.write(line.as_bytes());
+        self.error.is_none()
     }
 
     fn finish(self) -> Result<(), CliError> {
