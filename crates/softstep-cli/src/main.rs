@@ -1,7 +1,9 @@
 //! `softstep`: the command line of the softstep engine and integrator laboratory.
 //!
-//! Exit codes: 0 done, 2 bad input (a message names the file, the field and the problem),
-//! 3 the run exploded (the report is still printed).
+//! Exit codes: 0 done, 1 an output could not be written (a full disk, a closed pipe), 2 bad
+//! input or a run over its budget (a message names the file, the field or the flag, and the
+//! problem), 3 the run stopped early (the report is still printed), 128 + N stopped by signal N
+//! (SIGINT, SIGTERM, SIGHUP; temporary files removed).
 
 mod commands;
 mod edits;
@@ -50,18 +52,26 @@ enum Command {
     Stability(commands::stability::Args),
 }
 
-/// The integrators, from the engine's one table of their facts (for `--help`).
+/// The integrators, from the engine's one table of their facts (for `--help`), and the exit
+/// codes.
 pub fn methods_help() -> String {
-    format!("Integrators (--integrator NAME):\n{}", softstep::integrate::help_table())
+    format!("Integrators (--integrator NAME):\n{}\n\n{EXIT_CODES}", softstep::integrate::help_table())
 }
 
+/// Exit codes, budgets and signals (for `--help`; the README says the same).
+const EXIT_CODES: &str = "\
+Exit codes: 0 done; 1 an output could not be written (full disk, file-size limit, closed pipe);
+2 bad input, or a run over its budget (refused before it starts); 3 the run exploded or its
+integrator could not go on (the report is still printed); 128+N stopped by signal N (SIGINT,
+SIGTERM, SIGHUP: temporary files removed, no output half-written).
+Budgets: --max-steps (default 1e8 steps; run, bench, diagnose, convergence), --max-output
+(default 1G of CSV for run --out); input files up to 256 MiB; scenes up to 1e7 particles and
+5e7 springs. `-` as an output file is standard output.";
+
 fn main() -> ExitCode {
-    // A closed pipe (`softstep scene jello-20 | head`) ends the program quietly, as it ends other
-    // Unix tools, instead of making `println!` panic.
     #[cfg(unix)]
-    // SAFETY: called first, before any thread exists; SIG_DFL is a valid disposition.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    if let Err(e) = output::handle_signals() {
+        return fail(e);
     }
     let cli = Cli::parse();
     let result = match cli.command {
@@ -76,11 +86,21 @@ fn main() -> ExitCode {
         Command::Convergence(args) => commands::convergence::main(args),
         Command::Stability(args) => commands::stability::main(args),
     };
-    match result {
+    // What is still buffered for standard output must reach it, or the command failed.
+    match result.and_then(|code| output::flush_stdout().map(|()| code)) {
         Ok(code) => code,
-        Err(e) => {
-            eprintln!("softstep: {e}");
-            e.exit_code()
-        }
+        Err(e) => fail(e),
     }
+}
+
+/// Reports `e` on standard error (a closed standard error is no reason to panic) and gives its
+/// exit code.
+fn fail(e: error::CliError) -> ExitCode {
+    use std::io::Write;
+    // Names from files may hold control characters: escaped, the message cannot drive the terminal.
+    let message = e.to_string();
+    let shown: String =
+        message.lines().map(|l| output::printable(l).into_owned()).collect::<Vec<_>>().join("\n");
+    let _ = writeln!(std::io::stderr(), "softstep: {shown}");
+    e.exit_code()
 }

@@ -1,28 +1,11 @@
 //! The command line end to end: reports, verdicts, exit codes, and bad input named by file and
 //! field — what the physics did must reach the user intact, and a bad file must never start a run.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn softstep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_softstep")).args(args).output().expect("softstep runs")
-}
+use std::process::Output;
 
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
-}
-
-fn temp() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap()
-}
+use common::{files_in, json, softstep, stderr, stdout, temp};
 
 /// Asserts exit 2, no panic, and a message containing every piece.
 fn bad_input(o: &Output, pieces: &[&str]) {
@@ -32,10 +15,6 @@ fn bad_input(o: &Output, pieces: &[&str]) {
     for p in pieces {
         assert!(err.contains(p), "`{p}` missing from: {err}");
     }
-}
-
-fn files_in(dir: &Path) -> Vec<PathBuf> {
-    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect()
 }
 
 #[test]
@@ -345,26 +324,6 @@ fn bench_names_its_spring_kernel_and_the_scalar_one_gives_the_same_result() {
 }
 
 #[test]
-fn a_closed_output_pipe_ends_the_program_without_a_panic() {
-    // `softstep scene jello-20 | head -1`: the reader goes away after one line.
-    use std::io::{BufRead, BufReader};
-    use std::process::Stdio;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_softstep"))
-        .args(["scene", "jello-20"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut first = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap(); // then dropped: closed
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(first.trim(), "{");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("panicked"), "stderr: {err}");
-    assert_ne!(out.status.code(), Some(101), "exit status {:?}", out.status);
-}
-
-#[test]
 fn an_edit_schedule_is_booked_as_edit_work_not_flagged_as_an_explosion() {
     // box-good under rk4 with gravity ten times stronger from t = 3 s: stable, the energy the
     // edit changed is reported apart; the same edit under euler on gona-blow still explodes.
@@ -425,4 +384,20 @@ fn diagnose_predict_names_every_methods_largest_stable_step_without_running() {
     );
     // Without --predict the diagnosis still needs its three flags.
     assert_eq!(softstep(&["diagnose", "gona-blow", "--dt", "0.01"]).status.code(), Some(2));
+}
+
+#[test]
+fn a_run_continued_from_its_saved_final_state_ends_in_the_same_bits() {
+    let dir = temp();
+    let fin = dir.path().join("half.json");
+    let run = |scene: &str, duration: &str, extra: &[&str]| {
+        let mut args = vec!["run", scene, "--integrator", "rk4", "--dt", "0.0078125", "--duration", duration];
+        args.extend_from_slice(extra);
+        args.push("--json");
+        json(&softstep(&args))
+    };
+    let whole = run("diamond", "4", &[]);
+    run("diamond", "2", &["--save-final", fin.to_str().unwrap()]);
+    let resumed = run(fin.to_str().unwrap(), "2", &[]);
+    assert_eq!(resumed["state_hash"], whole["state_hash"], "time, positions and velocities bit for bit");
 }

@@ -137,6 +137,14 @@ pub struct SimulationDef {
     /// Explosion detector: largest spring length over rest length. Default 10.
     #[serde(default = "default_max_stretch")]
     pub max_stretch: f64,
+    /// Simulated time of the particles' state, s (`--save-final` writes it, so a continued run
+    /// goes on from there). Default 0 (not written when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub time: f64,
+}
+
+fn is_zero(t: &f64) -> bool {
+    *t == 0.0
 }
 
 fn one() -> f64 {
@@ -217,6 +225,7 @@ impl SimulationDef {
             fixed_step: s.fixed_step,
             energy_tolerance: s.audit.energy_tolerance,
             max_stretch: s.audit.max_stretch,
+            time: 0.0,
         }
     }
 
@@ -257,13 +266,28 @@ impl Scene {
         if path.is_dir() {
             return Err(SceneError::new(&origin, "", "is a directory, not a scene file"));
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::new(&origin, "", format!("cannot read: {e}")))?;
+        let bytes = crate::budget::read_input(path).map_err(|p| SceneError::new(&origin, "", p))?;
+        if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+            return Err(SceneError::new(
+                &origin,
+                "",
+                "starts with a UTF-16 byte-order mark: a scene file is UTF-8 (save it as UTF-8)",
+            ));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            SceneError::new(
+                &origin,
+                "",
+                format!("is not UTF-8 text (byte {} is invalid)", e.utf8_error().valid_up_to()),
+            )
+        })?;
         Scene::from_json(&text, &origin)
     }
 
-    /// Parses and validates scene JSON; `origin` names it in errors.
+    /// Parses and validates scene JSON; `origin` names it in errors. A UTF-8 byte-order mark
+    /// at the start is accepted (some editors write one).
     pub fn from_json(text: &str, origin: &str) -> Result<Scene, SceneError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         if text.trim().is_empty() {
             return Err(SceneError::new(origin, "", "is empty: expected a softstep-scene/1 JSON object"));
         }
@@ -299,6 +323,8 @@ impl Scene {
         if self.particles.is_empty() {
             return err("particles".into(), "a scene needs at least one particle".into());
         }
+        crate::budget::check_scene(self.particles.len() as f64, self.springs.len() as f64)
+            .map_err(|e| SceneError::new(origin, e.unit, format!("{} in the scene: {e}", e.needed)))?;
         let env = &self.environment;
         // The engine's own checks of the constants and settings, its messages under the file's
         // field names.
@@ -310,6 +336,9 @@ impl Scene {
             .settings()
             .validate()
             .map_err(|e| SceneError::new(origin, format!("simulation.{}", e.field), e.problem))?;
+        if !self.simulation.time.is_finite() {
+            return err("simulation.time".into(), format!("must be finite, got {}", self.simulation.time));
+        }
         for (i, p) in self.particles.iter().enumerate() {
             finite_vec(origin, format_args!("particles[{i}].position"), p.position)?;
             finite_vec(origin, format_args!("particles[{i}].velocity"), p.velocity)?;
@@ -343,11 +372,22 @@ impl Scene {
         }
         let x: Vec<DVec3> = self.particles.iter().map(|p| DVec3::from_array(p.position)).collect();
         let v: Vec<DVec3> = self.particles.iter().map(|p| DVec3::from_array(p.velocity)).collect();
-        for sp in &self.springs {
+        for (i, sp) in self.springs.iter().enumerate() {
             // The default rest length is the ends' distance; ends out of range are the model's
             // error to report (add_spring), so no distance is needed for them.
             let ends = x.get(sp.a as usize).zip(x.get(sp.b as usize));
             let rest_length = sp.rest_length.unwrap_or_else(|| ends.map_or(0.0, |(a, b)| a.distance(*b)));
+            if sp.rest_length.is_none() && !rest_length.is_finite() {
+                // A value the user never wrote: name the positions it comes from.
+                return Err(SceneError::new(
+                    origin,
+                    format!("springs[{i}]"),
+                    format!(
+                        "no rest_length given, and the default, the distance between particles[{}].position and particles[{}].position, overflows ({rest_length}): give rest_length, or bring the particles closer",
+                        sp.a, sp.b
+                    ),
+                ));
+            }
             model
                 .add_spring(Spring {
                     a: sp.a,
@@ -358,7 +398,9 @@ impl Scene {
                 })
                 .map_err(to_err)?;
         }
-        Ok((model, State::new(&x, &v), self.simulation.integrator, self.simulation.settings()))
+        let mut state = State::new(&x, &v);
+        state.t = self.simulation.time;
+        Ok((model, state, self.simulation.integrator, self.simulation.settings()))
     }
 
     /// A world ready to step.
@@ -403,7 +445,10 @@ impl Scene {
             particles,
             springs,
             environment: EnvironmentDef::from(model.env()),
-            simulation: SimulationDef::new(world.method(), &world.settings()),
+            simulation: SimulationDef {
+                time: state.t,
+                ..SimulationDef::new(world.method(), &world.settings())
+            },
         }
     }
 

@@ -6,7 +6,7 @@ use softstep::lab::diagnose::{diagnose, Action, Verdict};
 use softstep::lab::predict::{predict as predict_methods, stiffest_mode};
 use softstep::Method;
 
-use crate::error::{positive_seconds, CliResult};
+use crate::error::{positive_seconds, CliError, CliResult};
 use crate::load;
 
 /// Arguments of `softstep diagnose`.
@@ -31,6 +31,10 @@ pub struct Args {
     /// Print one JSON report.
     #[arg(long)]
     pub json: bool,
+    /// Most steps the diagnosis may take over all its trials (every halving and bisection,
+    /// counted before it starts): one that could need more is refused (exit 2).
+    #[arg(long, value_name = "N", default_value_t = softstep::budget::MAX_STEPS, value_parser = crate::error::count)]
+    pub max_steps: u64,
 }
 
 /// Runs the command.
@@ -42,46 +46,55 @@ pub fn main(args: Args) -> CliResult {
     let (Some(integrator), Some(dt), Some(duration)) = (args.integrator, args.dt, args.duration) else {
         unreachable!("clap requires --integrator, --dt and --duration without --predict")
     };
+    let needed = softstep::lab::diagnose::steps_needed(dt, duration);
+    softstep::budget::check(needed, args.max_steps, "steps").map_err(|e| {
+        CliError::Input(format!(
+            "--duration {} at --dt {}: the diagnosis (trials down to dt/{}) {e}: raise --max-steps, or shorten the run or lengthen the step",
+            crate::error::short(duration),
+            crate::error::short(dt),
+            1u64 << softstep::lab::diagnose::HALVINGS
+        ))
+    })?;
     let d = diagnose(&loaded.scene, &loaded.origin, integrator, dt, duration)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&d).expect("diagnosis serialises"));
+        crate::outln!("{}", serde_json::to_string_pretty(&d).expect("diagnosis serialises"))?;
     } else {
         for t in &d.trials {
             let why = t.reason.as_deref().unwrap_or("");
             match (t.exploded_at, t.failed_at) {
-                (Some(at), _) => println!("dt = {:<12.6e} exploded at t = {at:.3} s: {why}", t.dt),
+                (Some(at), _) => crate::outln!("dt = {:<12.6e} exploded at t = {at:.3} s: {why}", t.dt)?,
                 (_, Some(at)) => {
-                    println!("dt = {:<12.6e} the integrator failed at t = {at:.3} s: {why}", t.dt)
+                    crate::outln!("dt = {:<12.6e} the integrator failed at t = {at:.3} s: {why}", t.dt)?
                 }
-                _ => println!("dt = {:<12.6e} stable for {} s", t.dt, d.duration),
+                _ => crate::outln!("dt = {:<12.6e} stable for {} s", t.dt, d.duration)?,
             }
         }
         match d.verdict {
-            Verdict::Stable => println!("verdict: stable — {} at dt = {} does not explode in {} s", d.integrator, d.dt, d.duration),
-            Verdict::NumericalInstability => println!(
+            Verdict::Stable => crate::outln!("verdict: stable — {} at dt = {} does not explode in {} s", d.integrator, d.dt, d.duration)?,
+            Verdict::NumericalInstability => crate::outln!(
                 "verdict: numerical-instability — smaller steps fix it; largest stable step found ≈ {:.6e} s",
                 d.largest_stable_step.unwrap_or(f64::NAN)
-            ),
-            Verdict::IntegratorFailed => println!(
+            )?,
+            Verdict::IntegratorFailed => crate::outln!(
                 "verdict: integrator-failed — {} did not explode but could not go on ({}): not a question of the step; loosen its tolerance or choose another method",
                 d.integrator,
                 d.trials[0].reason.as_deref().unwrap_or("")
-            ),
+            )?,
             Verdict::NotFixedBySmallerSteps => {
                 let last = d.trials.last().expect("at least one trial");
                 let what = if last.exploded_at.is_some() { "still explodes" } else { "its integrator still fails" };
-                println!(
+                crate::outln!(
                     "verdict: not-fixed-by-smaller-steps — {what} at dt = {:.3e} ({}): look at the scene, not the step",
                     last.dt,
                     last.reason.as_deref().unwrap_or("")
-                )
+                )?
             }
         }
         if matches!(d.verdict, Verdict::NumericalInstability | Verdict::NotFixedBySmallerSteps) {
             if d.remedies.is_empty() {
-                println!(
+                crate::outln!(
                     "remedies: none of those tried ran clean (other methods at this step, stiffer springs)"
-                );
+                )?;
             }
             for r in &d.remedies {
                 let what = match r.action {
@@ -89,7 +102,7 @@ pub fn main(args: Args) -> CliResult {
                     Action::Method { method } => format!("--integrator {method} at dt = {}", d.dt),
                     Action::Stiffer { factor } => format!("springs {factor}× stiffer, same step"),
                 };
-                println!("remedy: {what} — ran clean for {} s", d.duration);
+                crate::outln!("remedy: {what} — ran clean for {} s", d.duration)?;
             }
         }
     }
@@ -104,13 +117,16 @@ fn predict(loaded: &load::Loaded, dt: Option<f64>, json: bool) -> CliResult {
     let predictions = predict_methods(mode, h);
     if json {
         let report = serde_json::json!({ "scene": loaded.scene.name, "dt": h, "stiffest_mode": mode, "methods": predictions });
-        println!("{}", serde_json::to_string_pretty(&report).expect("a prediction serialises"));
+        crate::outln!("{}", serde_json::to_string_pretty(&report).expect("a prediction serialises"))?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!(
+    crate::outln!(
         "{}: stiffest mode ω = {:.4e} rad/s, damping ratio ζ = {:.3e} ({} Lanczos steps); at dt = {h}:",
-        loaded.scene.name, mode.omega, mode.zeta, mode.lanczos_steps
-    );
+        loaded.scene.name,
+        mode.omega,
+        mode.zeta,
+        mode.lanczos_steps
+    )?;
     for p in &predictions {
         let limit = match p.largest_stable_step {
             None => "stable at every step".to_string(),
@@ -120,12 +136,12 @@ fn predict(loaded: &load::Loaded, dt: Option<f64>, json: bool) -> CliResult {
         };
         let verdict =
             if p.largest_stable_step.is_some_and(|s| h > s) { "  ← explodes at this step" } else { "" };
-        println!(
+        crate::outln!(
             "  {:<24} {limit:<46} keeps {:.4e} of the stiffest mode per second (exact {:.4e}){verdict}",
             p.method.name(),
             p.amplitude_per_second,
             p.exact_amplitude_per_second
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }
