@@ -39,7 +39,8 @@ impl Sim {
     #[wasm_bindgen(js_name = predictJson)]
     pub fn predict_json(&self, dt: f64) -> String {
         let mode = stiffest_mode(self.world.model(), &self.world.external, self.world.state());
-        serde_json::json!({ "stiffest_mode": mode, "methods": predict(mode, dt) }).to_string()
+        let control = softstep::ode::StepControl { max_step: dt, ..*self.world.step_control() };
+        serde_json::json!({ "stiffest_mode": mode, "methods": predict(mode, &control) }).to_string()
     }
 
     /// Simulated time of the last good checkpoint, s.

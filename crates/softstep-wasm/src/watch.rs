@@ -22,6 +22,7 @@ fn failure_detail(error: &SolveError) -> (&'static str, Value) {
         ),
         SolveError::Step(StepError::NeedsSecondOrder(m)) => ("needs-second-order", json!({"method": m})),
         SolveError::Step(StepError::NeedsJacobian(m)) => ("needs-jacobian", json!({"method": m})),
+        SolveError::Step(StepError::NeedsConstraints(m)) => ("needs-constraints", json!({"method": m})),
         SolveError::Step(StepError::NewtonFailed { t, h }) => ("newton-failed", json!({"t": t, "h": h})),
         SolveError::Step(StepError::TooLarge { method, dim, limit, particles }) => {
             ("too-large", json!({"method": method, "dim": dim, "limit": limit, "particles": particles}))

@@ -13,11 +13,7 @@ use softstep::Method;
 fn predicted(scene: &str, method: Method) -> Option<f64> {
     let world = common::world(&common::scene(scene), method);
     let mode = stiffest_mode(world.model(), &world.external, world.state());
-    predict(mode, world.step_control().max_step)
-        .into_iter()
-        .find(|p| p.method == method)
-        .unwrap()
-        .largest_stable_step
+    predict(mode, world.step_control()).into_iter().find(|p| p.method == method).unwrap().largest_stable_step
 }
 
 #[test]
@@ -54,6 +50,7 @@ fn undamped_euler_and_midpoint_are_unstable_at_every_step_and_implicit_methods_a
     assert_eq!(predicted("pendulum", Method::Midpoint), Some(0.0));
     assert_eq!(predicted("pendulum", Method::ImplicitEuler), None);
     assert_eq!(predicted("pendulum", Method::ImplicitMidpoint), None);
+    assert_eq!(predicted("pendulum", Method::Xpbd), None, "springs cannot make xpbd unstable");
     // ω² = ks / m for one free 1 kg bob on a 50 N/m spring.
     let world = common::world(&common::scene("pendulum"), Method::Rk4);
     let mode = stiffest_mode(world.model(), &world.external, world.state());

@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use softstep::lab::diagnose::{diagnose, Action, Verdict};
 use softstep::lab::predict::{predict as predict_methods, stiffest_mode};
+use softstep::ode::StepControl;
 use softstep::Method;
 
 use crate::error::{positive_seconds, CliResult};
@@ -101,7 +102,7 @@ fn predict(loaded: &load::Loaded, dt: Option<f64>, json: bool) -> CliResult {
     let world = loaded.scene.world(&loaded.origin)?;
     let h = dt.unwrap_or(world.step_control().max_step);
     let mode = stiffest_mode(world.model(), &world.external, world.state());
-    let predictions = predict_methods(mode, h);
+    let predictions = predict_methods(mode, &StepControl { max_step: h, ..*world.step_control() });
     if json {
         let report = serde_json::json!({ "scene": loaded.scene.name, "dt": h, "stiffest_mode": mode, "methods": predictions });
         println!("{}", serde_json::to_string_pretty(&report).expect("a prediction serialises"));

@@ -53,6 +53,12 @@ pub struct Args {
     /// Absolute tolerance of adaptive methods, m and m/s.
     #[arg(long, value_parser = crate::error::positive)]
     pub atol: Option<f64>,
+    /// Substeps per step of the position-based solvers (xpbd), 1 to 10000. Default 10.
+    #[arg(long)]
+    pub substeps: Option<u32>,
+    /// Constraint sweeps per substep of the position-based solvers (xpbd), 1 to 10000. Default 1.
+    #[arg(long)]
+    pub iterations: Option<u32>,
 }
 
 /// The `--json` report.
@@ -128,7 +134,12 @@ pub fn main(args: Args) -> CliResult {
     control.max_step = args.dt.unwrap_or(control.max_step);
     control.rtol = args.rtol.unwrap_or(control.rtol);
     control.atol = args.atol.unwrap_or(control.atol);
-    world.set_step_control(control).map_err(|e| CliError::Input(format!("--{}: {}", e.field, e.problem)))?;
+    control.substeps = args.substeps.unwrap_or(control.substeps);
+    control.constraint_iterations = args.iterations.unwrap_or(control.constraint_iterations);
+    world.set_step_control(control).map_err(|e| {
+        let flag = if e.field == "constraint_iterations" { "iterations" } else { e.field };
+        CliError::Input(format!("--{flag}: {}", e.problem))
+    })?;
     let dt = control.max_step;
     let initial_hull = hull::volume(world.state().x());
     let mut schedule = args.edit.clone();

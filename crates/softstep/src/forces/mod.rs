@@ -14,7 +14,7 @@
 
 use glam::DVec3;
 
-use crate::integrate::{ForceJacobian, JacobianMode, Ode, SecondOrder};
+use crate::integrate::{DistanceConstraints, ForceJacobian, JacobianMode, Ode, SecondOrder};
 use crate::model::Model;
 
 pub mod jacobian;
@@ -113,26 +113,59 @@ pub fn accelerations_with<const MEASURE: bool>(
 ) -> ForceTotals {
     let n = model.len();
     assert!(x.len() == n && v.len() == n && a.len() == n, "state and model sizes differ");
-    let inv_mass = model.inv_mass();
-    let env = model.env();
     let mut totals = ForceTotals::default();
 
-    // Drag on every particle: F = −drag·v (pinned particles have v = 0 and get a = 0 below).
-    for (ai, vi) in a.iter_mut().zip(v) {
-        *ai = -env.drag * *vi;
-    }
-    if MEASURE {
-        totals.drag_power =
-            (0..n).filter(|&i| inv_mass[i] > 0.0).map(|i| env.drag * v[i].length_squared()).sum();
-    }
-
+    drag_forces::<MEASURE>(model, v, a, &mut totals);
     let input = SpringInput { springs: model.springs(), first_index: 0, x, v };
     match parallel {
         Some(p) if p.workers() > 1 => p.spring_forces::<MEASURE>(input, a, &mut totals),
         _ => serial_spring_forces::<MEASURE>(input, a, &mut totals),
     }
+    applied_forces::<MEASURE>(model, ext, x, v, a, &mut totals);
+    to_accelerations(model, a);
+    totals
+}
 
-    // The user force and the mouse spring.
+/// The accelerations of everything but the springs — drag, the user force, the mouse spring,
+/// gravity — into `a` (0 for pinned particles): what the position-based solvers integrate
+/// before they project the springs as constraints.
+pub fn external_accelerations(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    a: &mut [DVec3],
+) {
+    let mut totals = ForceTotals::default();
+    drag_forces::<false>(model, v, a, &mut totals);
+    applied_forces::<false>(model, ext, x, v, a, &mut totals);
+    to_accelerations(model, a);
+}
+
+/// Drag on every particle, F = −drag·v, written into `a` (the first force of a pass).
+fn drag_forces<const MEASURE: bool>(model: &Model, v: &[DVec3], a: &mut [DVec3], totals: &mut ForceTotals) {
+    let drag = model.env().drag;
+    for (ai, vi) in a.iter_mut().zip(v) {
+        *ai = -drag * *vi;
+    }
+    if MEASURE {
+        let inv_mass = model.inv_mass();
+        totals.drag_power =
+            (0..v.len()).filter(|&i| inv_mass[i] > 0.0).map(|i| drag * v[i].length_squared()).sum();
+    }
+}
+
+/// The user force and the mouse spring, added to `a`.
+fn applied_forces<const MEASURE: bool>(
+    model: &Model,
+    ext: &ExternalForces,
+    x: &[DVec3],
+    v: &[DVec3],
+    a: &mut [DVec3],
+    totals: &mut ForceTotals,
+) {
+    let n = model.len();
+    let inv_mass = model.inv_mass();
     if !ext.user_particles.is_empty() && ext.user_force != DVec3::ZERO {
         for &i in &ext.user_particles {
             let i = i as usize;
@@ -156,12 +189,14 @@ pub fn accelerations_with<const MEASURE: bool>(
             }
         }
     }
+}
 
-    // Forces to accelerations; gravity is an acceleration. Pinned particles: inverse mass 0.
-    for (ai, &w) in a.iter_mut().zip(inv_mass) {
-        *ai = if w > 0.0 { *ai * w + env.gravity } else { DVec3::ZERO };
+/// Forces to accelerations; gravity is an acceleration. Pinned particles: inverse mass 0.
+fn to_accelerations(model: &Model, a: &mut [DVec3]) {
+    let gravity = model.env().gravity;
+    for (ai, &w) in a.iter_mut().zip(model.inv_mass()) {
+        *ai = if w > 0.0 { *ai * w + gravity } else { DVec3::ZERO };
     }
-    totals
 }
 
 /// The particle world seen as an ODE: the integrators' right-hand side. Counts its evaluations.
@@ -200,6 +235,30 @@ impl SecondOrder for ParticleSystem<'_> {
 
     fn jacobian(&mut self) -> Option<&mut dyn ForceJacobian> {
         Some(self)
+    }
+
+    fn constraints(&mut self) -> Option<&mut dyn DistanceConstraints> {
+        Some(self)
+    }
+}
+
+impl DistanceConstraints for ParticleSystem<'_> {
+    fn inverse_masses(&self) -> &[f64] {
+        self.model.inv_mass()
+    }
+
+    fn springs(&self) -> &[crate::model::Spring] {
+        self.model.springs()
+    }
+
+    fn external_accel(&mut self, _t: f64, x: &[f64], v: &[f64], a: &mut [f64]) {
+        external_accelerations(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            bytemuck::cast_slice_mut(a),
+        );
     }
 }
 

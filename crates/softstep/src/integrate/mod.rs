@@ -54,10 +54,11 @@ pub mod radau5;
 pub mod rk4;
 pub mod symplectic_euler;
 pub mod verlet;
+pub mod xpbd;
 
 pub use crate::ode::{
-    Capabilities, ForceJacobian, Integrator, JacobianMode, Ode, SecondOrder, Start, StepControl, StepError,
-    StepReport, StepResult, Workspace,
+    Capabilities, DistanceConstraints, ForceJacobian, Integrator, JacobianMode, Ode, SecondOrder, Start,
+    StepControl, StepError, StepReport, StepResult, Workspace,
 };
 
 use std::fmt;
@@ -173,6 +174,8 @@ methods! {
         bulirsch_stoer::BulirschStoer, "Gragg midpoint with polynomial extrapolation, adaptive order and step.";
     Radau5 = "radau5", order 5, evals 7, stability "adaptive (formula: A- and L-stable)",
         radau5::Radau5, "Hairer–Wanner RADAU5: 3-stage Radau IIA, simplified Newton, dense LU, for stiff systems.";
+    Xpbd = "xpbd", order 1, evals 1, stability "unconditional for springs (damps like implicit Euler)",
+        xpbd::Xpbd, "Macklin–Müller XPBD: springs as compliant constraints, substeps × Gauss–Seidel sweeps.";
 }
 
 /// The methods' table as Markdown (name, order, evaluations per step, stability, file, summary):
@@ -248,7 +251,15 @@ impl Method {
 
     /// True for the methods that need the second-order view `y = [x, v]`.
     pub fn needs_second_order(self) -> bool {
-        matches!(self, Method::SymplecticEuler | Method::Verlet) || self.needs_force_jacobian()
+        matches!(self, Method::SymplecticEuler | Method::Verlet)
+            || self.needs_force_jacobian()
+            || self.is_position_based()
+    }
+
+    /// True for the position-based solvers: they enforce springs as constraints
+    /// ([`crate::ode::DistanceConstraints`]) instead of integrating their forces.
+    pub fn is_position_based(self) -> bool {
+        matches!(self, Method::Xpbd)
     }
 }
 

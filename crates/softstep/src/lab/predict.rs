@@ -30,8 +30,10 @@ use serde::Serialize;
 use super::stability::{amplification_limit, amplification_radius, stability_limit, StabilityProblem};
 use crate::forces::{jacobian, ExternalForces};
 use crate::integrate::{JacobianMode, Method};
-use crate::model::Model;
+use crate::model::{Environment, Model, Spring};
+use crate::ode::StepControl;
 use crate::state::State;
+use crate::world::{Settings, World};
 
 /// Lanczos steps (at most; fewer for small scenes): enough for the extreme Ritz value of a
 /// lattice's dense spectrum to settle to about 1%.
@@ -92,8 +94,10 @@ pub fn stiffest_mode(model: &Model, ext: &ExternalForces, state: &State) -> Stif
     StiffestMode { omega, zeta, lanczos_steps: steps }
 }
 
-/// Predicts every method at step `h` (s) for a scene whose stiffest mode is `mode`.
-pub fn predict(mode: StiffestMode, h: f64) -> Vec<Prediction> {
+/// Predicts every method at the step of `control` (its `max_step`, s; the position-based
+/// solvers with its substeps and sweeps) for a scene whose stiffest mode is `mode`.
+pub fn predict(mode: StiffestMode, control: &StepControl) -> Vec<Prediction> {
+    let h = control.max_step;
     let problem = StabilityProblem::Damped(mode.zeta);
     Method::ALL
         .iter()
@@ -107,8 +111,13 @@ pub fn predict(mode: StiffestMode, h: f64) -> Vec<Prediction> {
                 // such a mode grows at every step (undamped Euler, midpoint).
                 amplification_limit(method, problem, LIMIT_CAP).map(|l| if l < 1e-2 { 0.0 } else { l })
             };
-            let radius =
-                if mode.omega > 0.0 { amplification_radius(method, problem, h * mode.omega) } else { 1.0 };
+            let radius = if mode.omega <= 0.0 {
+                1.0
+            } else if method.is_position_based() {
+                position_based_radius(method, mode, control)
+            } else {
+                amplification_radius(method, problem, h * mode.omega)
+            };
             Prediction {
                 method,
                 largest_stable_step: limit.map(|l| l / mode.omega),
@@ -117,6 +126,50 @@ pub fn predict(mode: StiffestMode, h: f64) -> Vec<Prediction> {
             }
         })
         .collect()
+}
+
+/// The spectral radius of one step of a position-based solver on the stiffest mode: a 1 kg point
+/// on one spring (ks = ω², kd = 2ζω) from a held anchor, displaced along the spring — where the
+/// distance constraint is linear — stepped once from a unit displacement and from a unit velocity.
+fn position_based_radius(method: Method, mode: StiffestMode, control: &StepControl) -> f64 {
+    let (ks, kd) = (mode.omega * mode.omega, 2.0 * mode.zeta * mode.omega);
+    let column = |x0: f64, v0: f64| {
+        let scale = 1e-6;
+        let env = Environment { gravity: DVec3::ZERO, drag: 0.0, world_box: None, ..Environment::default() };
+        let Ok(mut model) = Model::new(env) else { return [f64::NAN; 2] };
+        if model.add_particle(1.0, true).is_err() || model.add_particle(1.0, false).is_err() {
+            return [f64::NAN; 2];
+        }
+        if model.add_spring(Spring { a: 0, b: 1, rest_length: 1.0, stiffness: ks, damping: kd }).is_err() {
+            return [f64::NAN; 2];
+        }
+        let x = [DVec3::ZERO, DVec3::new(1.0 + scale * x0, 0.0, 0.0)];
+        let v = [DVec3::ZERO, DVec3::new(scale * v0 * mode.omega, 0.0, 0.0)];
+        let settings = Settings { step: *control, ..Settings::default() };
+        let Ok(mut world) = World::new(model, State::new(&x, &v), method, settings) else {
+            return [f64::NAN; 2];
+        };
+        if world.step(control.max_step).is_err() {
+            return [f64::NAN; 2];
+        }
+        let p = world.state();
+        [(p.x()[1].x - 1.0) / scale, p.v()[1].x / (scale * mode.omega)]
+    };
+    let (c0, c1) = (column(1.0, 0.0), column(0.0, 1.0));
+    spectral_radius([[c0[0], c1[0]], [c0[1], c1[1]]])
+}
+
+/// The spectral radius of a 2×2 matrix (rows).
+fn spectral_radius(m: [[f64; 2]; 2]) -> f64 {
+    let tr = m[0][0] + m[1][1];
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let disc = tr * tr / 4.0 - det;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        (tr / 2.0 + s).abs().max((tr / 2.0 - s).abs())
+    } else {
+        det.abs().sqrt()
+    }
 }
 
 /// λ_max of the symmetric operator `apply` on the free particles (`w` ≠ 0) by Lanczos with full

@@ -91,7 +91,9 @@ pub fn is_stable(method: Method, problem: StabilityProblem, h: f64) -> bool {
 /// The largest stable h·|λ| of `method` on `problem`, by bisection to relative precision 1e-4,
 /// searching below `cap`. `None` when stable at `cap` (A-stable methods).
 pub fn stability_limit(method: Method, problem: StabilityProblem, cap: f64) -> Option<f64> {
-    if is_stable(method, problem, cap) {
+    // The position-based solvers project springs as constraints: no linear test problem of
+    // y' = f(t, y) speaks for them, and springs cannot make them unstable.
+    if method.is_position_based() || is_stable(method, problem, cap) {
         return None;
     }
     let mut lo = 0.0;
@@ -139,6 +141,9 @@ pub fn amplification_radius(method: Method, problem: StabilityProblem, h: f64) -
 /// The largest h below `cap` with amplification spectral radius ≤ 1 (bisection from the first
 /// unstable step found scanning up from 0), or `None` when stable throughout. One-step methods.
 pub fn amplification_limit(method: Method, problem: StabilityProblem, cap: f64) -> Option<f64> {
+    if method.is_position_based() {
+        return None;
+    }
     let stable = |h: f64| amplification_radius(method, problem, h) <= 1.0 + 1e-12;
     // Scan for the first unstable step (regions need not be intervals far out), then bisect.
     let n = 2000;

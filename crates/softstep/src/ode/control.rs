@@ -70,6 +70,13 @@ pub struct StepControl {
     /// Most conjugate-gradient iterations per linear solve; a solve that does not reach
     /// `linear_tolerance` by then fails the step ([`super::StepError::SolverFailed`]). Default 1000.
     pub linear_max_iterations: u32,
+    /// Substeps of each step for the position-based solvers (`xpbd`): the step is split into this
+    /// many equal substeps, each a prediction and a constraint projection. Default 10.
+    pub substeps: u32,
+    /// Constraint-projection sweeps (Gauss–Seidel over every constraint) per substep of the
+    /// position-based solvers. Default 1 (Macklin et al. 2019, "Small Steps": substeps, not
+    /// iterations, buy accuracy).
+    pub constraint_iterations: u32,
 }
 
 impl Default for StepControl {
@@ -85,9 +92,14 @@ impl Default for StepControl {
             newton_iterations: 0,
             linear_tolerance: 1e-6,
             linear_max_iterations: 1000,
+            substeps: 10,
+            constraint_iterations: 1,
         }
     }
 }
+
+/// Largest [`StepControl::substeps`] and [`StepControl::constraint_iterations`].
+pub const MAX_SUBSTEPS: u32 = 10_000;
 
 /// A step setting that is out of range: which field, and why.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -125,6 +137,13 @@ impl StepControl {
         check_positive(self.linear_tolerance).or_else(|p| bad("linear_tolerance", p))?;
         if self.linear_max_iterations == 0 {
             return bad("linear_max_iterations", "must be at least 1".into());
+        }
+        // Bounded, so one step can never ask for an unbounded amount of work.
+        for (field, n) in [("substeps", self.substeps), ("constraint_iterations", self.constraint_iterations)]
+        {
+            if !(1..=MAX_SUBSTEPS).contains(&n) {
+                return bad(field, format!("must be a whole number from 1 to {MAX_SUBSTEPS}, got {n}"));
+            }
         }
         Ok(())
     }

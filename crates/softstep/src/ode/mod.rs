@@ -2,7 +2,8 @@
 //! and the one driver that steps. Nothing here knows about particles, springs or walls; the
 //! particle world ([`crate::World`]) is one system among others.
 //!
-//! - [`Ode`] (and its optional views [`SecondOrder`], [`ForceJacobian`]): what a system offers.
+//! - [`Ode`] (and its optional views [`SecondOrder`], [`ForceJacobian`], [`DistanceConstraints`]):
+//!   what a system offers.
 //! - [`Integrator`]: one method. It declares what it needs and has ([`Capabilities`]) instead of
 //!   naming a built-in method, so a user's own integrator plugs in like the built-in ones
 //!   ([`crate::integrate`]).
@@ -64,6 +65,25 @@ pub trait SecondOrder {
     fn jacobian(&mut self) -> Option<&mut dyn ForceJacobian> {
         None
     }
+    /// The distance-constraint view, for the position-based solvers. `None` (the default): not
+    /// available.
+    fn constraints(&mut self) -> Option<&mut dyn DistanceConstraints> {
+        None
+    }
+}
+
+/// A second-order system whose stiff forces are springs between points (three coordinates each
+/// of `x`), for the position-based solvers: they enforce each spring as a compliant distance
+/// constraint instead of integrating its force. A spring here is a plain record of two point
+/// indices, a rest length (m), a stiffness (N/m: compliance α = 1/ks) and a damping (N·s/m).
+pub trait DistanceConstraints {
+    /// The inverse mass of every point, 1/kg (0: held, never moves).
+    fn inverse_masses(&self) -> &[f64];
+    /// The springs, in the order they are projected.
+    fn springs(&self) -> &[crate::model::Spring];
+    /// Writes the accelerations of everything but the springs (fields, drag, applied forces) at
+    /// `(t, x, v)` into `a`, m/s² (0 for held points).
+    fn external_accel(&mut self, t: f64, x: &[f64], v: &[f64], a: &mut [f64]);
 }
 
 /// Which linearisation of the forces [`ForceJacobian::apply`] uses.
@@ -207,6 +227,9 @@ pub enum StepError {
     /// The method needs force Jacobians and the system does not offer them.
     #[error("the {0} method needs the force Jacobians of a second-order system")]
     NeedsJacobian(&'static str),
+    /// The method needs the distance-constraint view and the system does not offer it.
+    #[error("the {0} method needs a system of springs between points (distance constraints)")]
+    NeedsConstraints(&'static str),
     /// The error estimate stayed above the tolerance at the smallest step allowed
     /// ([`StepControl::min_step`], with [`MinStepPolicy::Fail`]).
     #[error("step-size underflow at t = {t:.6} s: the error estimate is {error:.3e} times the tolerance at the smallest step h = {h:e} s")]

@@ -16,7 +16,9 @@
 use std::ops::ControlFlow;
 
 use super::control::{ControlError, StepControl};
-use super::{ForceJacobian, Integrator, Ode, SecondOrder, Start, StepError, StepReport, Workspace};
+use super::{
+    DistanceConstraints, ForceJacobian, Integrator, Ode, SecondOrder, Start, StepError, StepReport, Workspace,
+};
 
 /// Counters of a solver's work since it was made (or [`Solver::reset_counters`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -128,6 +130,9 @@ impl SecondOrder for Counting<'_> {
     }
     fn jacobian(&mut self) -> Option<&mut dyn ForceJacobian> {
         self.inner.second_order().and_then(|s| s.jacobian())
+    }
+    fn constraints(&mut self) -> Option<&mut dyn DistanceConstraints> {
+        self.inner.second_order().and_then(|s| s.constraints())
     }
 }
 

@@ -1,0 +1,147 @@
+//! XPBD (Macklin, Müller & Chentanez 2016) with substeps (Macklin et al. 2019), the reference
+//! experiments. A spring is a compliant constraint with compliance α = 1/ks: its stiffness must
+//! not depend on the step, the substep count or the iteration count — the complaint about PBD that
+//! XPBD answers — so a 1 kg body on α = 0.01 m/N under g = 10 hangs 0.1 m below its rest length
+//! whatever the counts (Müller et al. 2020), and one spring oscillates at √(ks/m) once the
+//! substeps resolve it. The same scene means the same material: cloth-16 under xpbd sags like
+//! under implicit Euler. Springs cannot make it explode at any step; the audit still watches it.
+
+mod common;
+
+use std::ops::ControlFlow;
+
+use softstep::ode::StepControl;
+use softstep::scene::{EnvironmentDef, ParticleDef, Scene, SimulationDef, SpringDef, FORMAT};
+use softstep::{Method, World};
+
+/// A 1 kg body hanging on one spring from a pinned anchor, no walls.
+fn hanging(ks: f64, kd: f64, gravity: f64, start_stretch: f64) -> Scene {
+    Scene {
+        format: FORMAT.into(),
+        name: "hanging".into(),
+        description: None,
+        particles: vec![
+            ParticleDef { position: [0.0, 0.0, 0.0], velocity: [0.0; 3], mass: 1.0, pinned: true },
+            ParticleDef {
+                position: [0.0, -1.0 - start_stretch, 0.0],
+                velocity: [0.0; 3],
+                mass: 1.0,
+                pinned: false,
+            },
+        ],
+        springs: vec![SpringDef { a: 0, b: 1, stiffness: ks, damping: kd, rest_length: Some(1.0) }],
+        environment: EnvironmentDef {
+            gravity: [0.0, -gravity, 0.0],
+            drag: 0.0,
+            restitution: 0.8,
+            friction: 0.0,
+            world_box: None,
+        },
+        simulation: SimulationDef {
+            integrator: Method::Xpbd,
+            max_step: 1.0 / 60.0,
+            ..SimulationDef::default()
+        },
+    }
+}
+
+fn xpbd(scene: &Scene, h: f64, substeps: u32, iterations: u32) -> World {
+    let mut w = common::world(scene, Method::Xpbd);
+    let control =
+        StepControl { max_step: h, substeps, constraint_iterations: iterations, ..*w.step_control() };
+    w.set_step_control(control).unwrap();
+    w
+}
+
+#[test]
+fn a_compliant_spring_stretches_by_weight_times_compliance_whatever_the_substeps_and_iterations() {
+    // α = 0.01 m/N, m g = 10 N: 0.1 m (Müller et al. 2020, "Detailed Rigid Body Simulation with
+    // Extended Position Based Dynamics", §3). Damped so it settles.
+    let scene = hanging(100.0, 5.0, 10.0, 0.0);
+    for substeps in [1, 5, 20] {
+        for iterations in [1, 4] {
+            let mut w = xpbd(&scene, 1.0 / 60.0, substeps, iterations);
+            assert!(w.run(20.0, 1.0 / 60.0, |_| ControlFlow::Continue(())).is_ok());
+            let stretch = -w.state().x()[1].y - 1.0;
+            println!("{substeps} substeps × {iterations} iterations: stretch {stretch:.6} m");
+            assert!(
+                (stretch - 0.1).abs() < 1e-3,
+                "{substeps} substeps × {iterations} iterations: stretch {stretch}"
+            );
+        }
+    }
+}
+
+#[test]
+fn one_spring_oscillates_at_its_own_frequency_once_substeps_resolve_it_and_iterations_change_nothing() {
+    // ks = 1000 N/m, m = 1 kg: ω = 31.6 rad/s, period 0.1987 s; released 0.5 m stretched, no gravity.
+    let scene = hanging(1000.0, 0.0, 0.0, 0.5);
+    let period = |substeps: u32, iterations: u32| {
+        let mut w = xpbd(&scene, 1.0 / 60.0, substeps, iterations);
+        let mut crossings = Vec::new();
+        let mut last = w.state().x()[1].y + 1.0;
+        let mut last_t = 0.0;
+        let _ = w.run(3.0, 1.0 / 60.0, |w| {
+            let y = w.state().x()[1].y + 1.0;
+            let t = w.state().t;
+            if last < 0.0 && y >= 0.0 {
+                crossings.push(last_t + (t - last_t) * (-last) / (y - last));
+            }
+            last = y;
+            last_t = t;
+            ControlFlow::Continue(())
+        });
+        let n = crossings.len() as f64;
+        ((crossings[crossings.len() - 1] - crossings[0]) / (n - 1.0), w.state().x()[1])
+    };
+    let exact = 2.0 * std::f64::consts::PI / 1000f64.sqrt();
+    let (fine, _) = period(100, 1);
+    let (coarse, _) = period(1, 1);
+    println!("period: exact {exact:.5} s, 100 substeps {fine:.5} s, 1 substep {coarse:.5} s");
+    assert!((fine / exact - 1.0).abs() < 0.02, "100 substeps: period {fine} vs {exact}");
+    // One spring is solved exactly by one sweep: more sweeps change nothing.
+    let (_, one) = period(20, 1);
+    let (_, four) = period(20, 4);
+    assert!((one - four).length() < 1e-12, "{one} vs {four}");
+}
+
+#[test]
+fn the_same_scene_is_the_same_material_cloth_sags_as_under_implicit_euler() {
+    let scene = common::scene("cloth-16");
+    let sag = |method: Method| {
+        let mut w = common::world(&scene, method);
+        let h = w.step_control().max_step;
+        assert!(w.run(10.0, h, |_| ControlFlow::Continue(())).is_ok(), "{method} holds cloth-16 for 10 s");
+        let x = w.state().x();
+        x.iter().map(|p| p.y).sum::<f64>() / x.len() as f64
+    };
+    let (a, b) = (sag(Method::Xpbd), sag(Method::ImplicitEuler));
+    println!(
+        "cloth-16 mean height after 10 s: xpbd {a:.4} m, implicit-euler {b:.4} m, rk4 {:.4} m",
+        sag(Method::Rk4)
+    );
+    assert!((a - b).abs() < 0.02, "mean height under xpbd {a} m vs implicit-euler {b} m");
+}
+
+#[test]
+fn stiff_springs_never_explode_at_a_game_step() {
+    // gona-blow-2's springs ×1000 (2e5 N/m) at 1/60 s: every explicit method explodes; xpbd holds.
+    let mut scene = common::scene("gona-blow-2");
+    for s in &mut scene.springs {
+        s.stiffness *= 1000.0;
+    }
+    let mut w = xpbd(&scene, 1.0 / 60.0, 10, 1);
+    assert!(w.run(30.0, 1.0 / 60.0, |_| ControlFlow::Continue(())).is_ok(), "{:?}", w.stopped());
+    let mut rk4 = common::world(&scene, Method::Rk4);
+    assert!(rk4.run(30.0, 1.0 / 60.0, |_| ControlFlow::Continue(())).is_err(), "rk4 explodes there");
+}
+
+#[test]
+fn substeps_and_iterations_are_checked() {
+    let mut w = common::world(&common::scene("box-good"), Method::Xpbd);
+    for (substeps, iterations) in [(0, 1), (1, 0), (20_000, 1)] {
+        let c = StepControl { substeps, constraint_iterations: iterations, ..*w.step_control() };
+        let e = w.set_step_control(c).unwrap_err();
+        assert!(["substeps", "constraint_iterations"].contains(&e.field), "{e}");
+    }
+}
