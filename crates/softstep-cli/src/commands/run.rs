@@ -61,6 +61,12 @@ pub struct Args {
     /// run at 25 bytes a number: a larger one is refused before it starts (exit 2).
     #[arg(long, value_name = "BYTES", default_value = "1G", value_parser = crate::error::bytes)]
     pub max_output: u64,
+    /// Substeps per step of the position-based solvers (xpbd), 1 to 10000. Default 10.
+    #[arg(long)]
+    pub substeps: Option<u32>,
+    /// Constraint sweeps per substep of the position-based solvers (xpbd), 1 to 10000. Default 1.
+    #[arg(long)]
+    pub iterations: Option<u32>,
 }
 
 /// The `--json` report.
@@ -137,7 +143,12 @@ pub fn main(args: Args) -> CliResult {
     control.rtol = args.rtol.unwrap_or(control.rtol);
     control.atol = args.atol.unwrap_or(control.atol);
     control.max_steps = args.max_steps;
-    world.set_step_control(control).map_err(|e| CliError::Input(format!("--{}: {}", e.field, e.problem)))?;
+    control.substeps = args.substeps.unwrap_or(control.substeps);
+    control.constraint_iterations = args.iterations.unwrap_or(control.constraint_iterations);
+    world.set_step_control(control).map_err(|e| {
+        let flag = if e.field == "constraint_iterations" { "iterations" } else { e.field };
+        CliError::Input(format!("--{}: {}", flag.replace('_', "-"), e.problem))
+    })?;
     let dt = control.max_step;
     check_budgets(&args, &world, dt)?;
     let initial_hull = hull::volume(world.state().x());
