@@ -639,7 +639,7 @@ test('a URL with a bad value says so and the page still starts', async () => {
 
 // Every method the engine has (from wasm, so new ones are covered by themselves) on scenes that
 // exercise different paths: box-good lands on the floor (8 wall contacts, restitution 0.8),
-// jello-5 is a stiff lattice that lands (125 contacts), gona-blow-2 is stiff enough that the
+// jello-5 is a stiff lattice that lands, gona-blow-2 is stiff enough that the
 // explicit low-order methods explode (the stop path), cloth-16 hangs from pins. A few more
 // specific cases stay from before. Native and wasm both step through the engine's own loop
 // (World::run_steps: native_hash, sim.runSteps); every mismatch is collected, then reported.

@@ -147,7 +147,7 @@ pub fn main(args: Args) -> CliResult {
     control.constraint_iterations = args.iterations.unwrap_or(control.constraint_iterations);
     world.set_step_control(control).map_err(|e| {
         let flag = if e.field == "constraint_iterations" { "iterations" } else { e.field };
-        CliError::Input(format!("--{}: {}", flag.replace('_', "-"), e.problem))
+        CliError::Input(format!("--{flag}: {}", e.problem))
     })?;
     let dt = control.max_step;
     check_budgets(&args, &world, dt)?;
