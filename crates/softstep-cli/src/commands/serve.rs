@@ -1,23 +1,64 @@
 //! `softstep serve`: serves the built sandbox page (`web/dist`, made by `scripts/build-web.sh`)
 //! over HTTP on the loopback address, default http://127.0.0.1:8080.
 //!
-//! A small static file server on `std::net`: GET and HEAD only, files under the folder only, the
-//! right content type for `.wasm` (browsers refuse to stream-compile it otherwise). Requests are
-//! served one at a time on a few threads; the page is a handful of files.
+//! A static file server on hyper (HTTP/1.1) and tokio, meant to be left running while you work:
+//!
+//! - **GET and HEAD only**; anything else is `405` with `Allow: GET, HEAD`.
+//! - **Files under the folder only**: `..`, a path that does not decode, or a symlink whose target
+//!   lies outside the folder is refused (`400`, `403`); a directory serves its `index.html`; only
+//!   regular files are read (a FIFO in the folder cannot hang a request).
+//! - **Content types** by extension, `application/wasm` included (browsers refuse to
+//!   stream-compile wasm otherwise), with `X-Content-Type-Options: nosniff` on every response so
+//!   a browser never guesses another type.
+//! - **Cross-origin isolated** (`Cross-Origin-Opener-Policy`/`-Embedder-Policy`; the page loads
+//!   nothing from elsewhere): the page's clock then resolves microseconds, not Chromium's
+//!   coarsened 0.1 ms, for its ms-per-frame plot.
+//! - **Slow and idle clients cannot starve the others**: each connection is a task, not a thread;
+//!   a client has [`HEADER_READ_TIMEOUT`] to send a whole request head (also between keep-alive
+//!   requests), the head is at most [`MAX_HEAD_BYTES`] (`431`), its target at most
+//!   [`MAX_TARGET_BYTES`] (`414`), at most [`MAX_CONNECTIONS`] connections are open at once
+//!   (past that the kernel's backlog holds new ones until one closes), and a connection lives at
+//!   most [`CONNECTION_LIFETIME`].
+//!
+//! Ctrl-C stops it (exit 130).
 
-use std::io::{BufRead, BufReader, Write};
-use std::net::{TcpListener, TcpStream};
+use std::convert::Infallible;
+use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
 
+use bytes::Bytes;
+use http_body_util::Full;
+use hyper::body::Incoming;
+use hyper::header::{HeaderValue, ALLOW, CACHE_CONTROL, CONTENT_TYPE};
+use hyper::{Method, Request, Response, StatusCode};
+use hyper_util::rt::{TokioIo, TokioTimer};
+
 use crate::error::{CliError, CliResult};
+
+/// How long a client may take to send a request's line and headers (nginx's
+/// `client_header_timeout`); an idle keep-alive connection is closed after as long.
+pub const HEADER_READ_TIMEOUT: Duration = Duration::from_secs(10);
+/// The largest request head, request line and headers together (nginx: 4 buffers of 8 KiB).
+pub const MAX_HEAD_BYTES: usize = 16 * 1024;
+/// The longest request target (path and query), as nginx's 8 KiB request-line buffer.
+pub const MAX_TARGET_BYTES: usize = 8 * 1024;
+/// The most header fields a request may have.
+pub const MAX_HEADERS: usize = 64;
+/// The most connections served at once (the page is a handful of files; a browser opens ~6).
+pub const MAX_CONNECTIONS: usize = 1024;
+/// Connections the kernel holds for the server before it accepts them (nginx: 511).
+pub const BACKLOG: u32 = 1024;
+/// The longest a connection may stay open, so that a client that stops reading a response
+/// cannot hold its place forever.
+pub const CONNECTION_LIFETIME: Duration = Duration::from_secs(300);
 
 /// Arguments of `softstep serve`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Port to listen on.
+    /// Port to listen on (0: any free port; the address is printed).
     #[arg(long, default_value_t = 8080)]
     pub port: u16,
     /// Address to listen on (keep it on loopback unless you mean to share the page).
@@ -45,91 +86,144 @@ pub fn main(args: Args) -> CliResult {
             dir.display()
         )));
     }
-    let dir = Arc::new(dir.canonicalize().map_err(|e| CliError::file(&dir, e))?);
+    let root = Arc::new(dir.canonicalize().map_err(|e| CliError::file(&dir, e))?);
     let addr = format!("{}:{}", args.host, args.port);
-    let listener =
-        TcpListener::bind(&addr).map_err(|e| CliError::Input(format!("cannot listen on {addr}: {e}")))?;
-    let url = format!("http://{}/", listener.local_addr().map_err(|e| CliError::Input(e.to_string()))?);
-    println!("softstep sandbox: {url}  (serving {}; Ctrl-C stops)", dir.display());
-    let _ = std::io::stdout().flush();
-    let (tx, rx) = std::sync::mpsc::sync_channel::<TcpStream>(64);
-    let rx = Arc::new(std::sync::Mutex::new(rx));
-    for _ in 0..4 {
-        let (rx, dir) = (Arc::clone(&rx), Arc::clone(&dir));
-        std::thread::spawn(move || loop {
-            let stream = match rx.lock().map(|r| r.recv()) {
-                Ok(Ok(s)) => s,
-                _ => return,
-            };
-            let _ = handle(stream, &dir);
+    let cannot_listen = |e: std::io::Error| CliError::Input(format!("cannot listen on {addr}: {e}"));
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| CliError::Input(format!("cannot start the server: {e}")))?;
+    let listener = runtime.block_on(listen(&addr)).map_err(cannot_listen)?;
+    let url = format!("http://{}/", listener.local_addr().map_err(cannot_listen)?);
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "softstep sandbox: {url}  (serving {}; Ctrl-C stops)", root.display())
+        .and_then(|()| out.flush())
+        .map_err(|e| CliError::Input(format!("standard output: {e}")))?;
+    drop(out);
+    runtime.block_on(async move {
+        tokio::select! {
+            () = accept_loop(listener, root) => {}
+            _ = tokio::signal::ctrl_c() => {}
+        }
+    });
+    // 128 + SIGINT, as a shell reports a program Ctrl-C ended.
+    Ok(ExitCode::from(130))
+}
+
+/// A listening socket on `addr` (`host:port`) with room for [`BACKLOG`] connections not yet
+/// accepted, so a burst of connections waits instead of being dropped.
+async fn listen(addr: &str) -> std::io::Result<tokio::net::TcpListener> {
+    let mut last = std::io::Error::new(std::io::ErrorKind::NotFound, "the host has no address");
+    for a in tokio::net::lookup_host(addr).await? {
+        let socket =
+            if a.is_ipv4() { tokio::net::TcpSocket::new_v4()? } else { tokio::net::TcpSocket::new_v6()? };
+        socket.set_reuseaddr(true)?;
+        match socket.bind(a).and_then(|()| socket.listen(BACKLOG)) {
+            Ok(listener) => return Ok(listener),
+            Err(e) => last = e,
+        }
+    }
+    Err(last)
+}
+
+/// Accepts connections for ever, each served on its own task.
+async fn accept_loop(listener: tokio::net::TcpListener, root: Arc<PathBuf>) {
+    let places = Arc::new(tokio::sync::Semaphore::new(MAX_CONNECTIONS));
+    loop {
+        let Ok(place) = Arc::clone(&places).acquire_owned().await else { return };
+        let stream = match listener.accept().await {
+            Ok((stream, _)) => stream,
+            // Out of file descriptors, or a connection reset before it was accepted: the
+            // listener is still good, so wait a moment instead of spinning or giving up.
+            Err(_) => {
+                tokio::time::sleep(Duration::from_millis(50)).await;
+                continue;
+            }
+        };
+        let _ = stream.set_nodelay(true);
+        let root = Arc::clone(&root);
+        tokio::spawn(async move {
+            let service = hyper::service::service_fn(move |req| answer(req, Arc::clone(&root)));
+            let connection = hyper::server::conn::http1::Builder::new()
+                .timer(TokioTimer::new())
+                .header_read_timeout(HEADER_READ_TIMEOUT)
+                .max_header_size(MAX_HEAD_BYTES)
+                .max_headers(MAX_HEADERS)
+                .serve_connection(TokioIo::new(stream), service);
+            // A broken or timed-out connection concerns that client only.
+            let _ = tokio::time::timeout(CONNECTION_LIFETIME, connection).await;
+            drop(place);
         });
     }
-    for stream in listener.incoming().flatten() {
-        if tx.send(stream).is_err() {
-            break;
-        }
-    }
-    Ok(ExitCode::SUCCESS)
 }
 
-fn handle(mut stream: TcpStream, dir: &Path) -> std::io::Result<()> {
-    stream.set_read_timeout(Some(Duration::from_secs(10)))?;
-    let mut reader = BufReader::new(stream.try_clone()?);
-    let mut request = String::new();
-    reader.read_line(&mut request)?;
-    loop {
-        let mut header = String::new();
-        if reader.read_line(&mut header)? == 0 || header == "\r\n" || header == "\n" {
-            break;
-        }
+/// One request's response.
+async fn answer(req: Request<Incoming>, root: Arc<PathBuf>) -> Result<Response<Full<Bytes>>, Infallible> {
+    if req.method() != Method::GET && req.method() != Method::HEAD {
+        let mut r = plain(StatusCode::METHOD_NOT_ALLOWED, "GET or HEAD only\n");
+        r.headers_mut().insert(ALLOW, HeaderValue::from_static("GET, HEAD"));
+        return Ok(r);
     }
-    let mut parts = request.split_whitespace();
-    let (method, target) = (parts.next().unwrap_or(""), parts.next().unwrap_or("/"));
-    if method != "GET" && method != "HEAD" {
-        return respond(&mut stream, "405 Method Not Allowed", "text/plain", b"GET or HEAD only\n", true);
+    let target_len = req.uri().path_and_query().map_or(0, |p| p.as_str().len());
+    if target_len > MAX_TARGET_BYTES {
+        return Ok(plain(StatusCode::URI_TOO_LONG, "request target too long\n"));
     }
-    let Some(file) = resolve(dir, target) else {
-        return respond(&mut stream, "404 Not Found", "text/plain", b"not found\n", method == "GET");
-    };
-    match std::fs::read(&file) {
-        Ok(body) => respond(&mut stream, "200 OK", content_type(&file), &body, method == "GET"),
-        Err(_) => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n", method == "GET"),
-    }
+    let path = req.uri().path().to_owned();
+    // File system calls block: off the connection tasks' threads.
+    let found = tokio::task::spawn_blocking(move || {
+        let file = resolve(&root, &path)?;
+        std::fs::read(&file).map(|body| (body, content_type(&file))).map_err(|_| Refusal::Missing)
+    })
+    .await
+    .unwrap_or(Err(Refusal::Missing));
+    Ok(match found {
+        Ok((body, kind)) => response(StatusCode::OK, kind, body),
+        Err(Refusal::Missing) => plain(StatusCode::NOT_FOUND, "not found\n"),
+        Err(Refusal::Outside) => plain(StatusCode::FORBIDDEN, "outside the served folder\n"),
+        Err(Refusal::Malformed) => plain(StatusCode::BAD_REQUEST, "malformed path\n"),
+    })
 }
 
-/// The file a request path names under `dir`, refusing anything that would leave it.
-fn resolve(dir: &Path, target: &str) -> Option<PathBuf> {
-    let path = target.split(['?', '#']).next().unwrap_or("/");
-    let decoded = percent_decode(path)?;
-    let mut file = dir.to_path_buf();
+/// Why a request path names no file to serve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Refusal {
+    /// Nothing there, or not a regular file.
+    Missing,
+    /// It resolves (through a symlink) to a place outside the folder.
+    Outside,
+    /// Not valid percent-encoded UTF-8, or a `..`/root component.
+    Malformed,
+}
+
+/// The regular file a request path names under `root` (canonical), following symlinks only as
+/// far as they stay inside it; a directory names its `index.html`.
+fn resolve(root: &Path, path: &str) -> Result<PathBuf, Refusal> {
+    let decoded = percent_encoding::percent_decode_str(path).decode_utf8().map_err(|_| Refusal::Malformed)?;
+    let mut file = root.to_path_buf();
     for c in Path::new(decoded.trim_start_matches('/')).components() {
         match c {
             Component::Normal(part) => file.push(part),
             Component::CurDir => {}
-            _ => return None,
+            _ => return Err(Refusal::Malformed),
         }
     }
-    if file.is_dir() {
-        file.push("index.html");
-    }
-    file.is_file().then_some(file)
-}
-
-fn percent_decode(s: &str) -> Option<String> {
-    let bytes = s.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' {
-            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
+    let inside = |p: &Path| -> Result<PathBuf, Refusal> {
+        let real = p.canonicalize().map_err(|_| Refusal::Missing)?;
+        if real.starts_with(root) {
+            Ok(real)
         } else {
-            out.push(bytes[i]);
-            i += 1;
+            Err(Refusal::Outside)
         }
+    };
+    let mut real = inside(&file)?;
+    if real.is_dir() {
+        real = inside(&real.join("index.html"))?;
     }
-    String::from_utf8(out).ok()
+    if real.metadata().is_ok_and(|m| m.is_file()) {
+        Ok(real)
+    } else {
+        Err(Refusal::Missing)
+    }
 }
 
 fn content_type(file: &Path) -> &'static str {
@@ -147,26 +241,22 @@ fn content_type(file: &Path) -> &'static str {
     }
 }
 
-fn respond(
-    stream: &mut TcpStream,
-    status: &str,
-    kind: &str,
-    body: &[u8],
-    with_body: bool,
-) -> std::io::Result<()> {
-    // Cross-origin isolated (the page loads nothing from elsewhere): the page's clock then
-    // resolves microseconds, not Chromium's coarsened 0.1 ms, for its ms-per-frame plot.
-    write!(
-        stream,
-        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nCache-Control: no-cache\r\n\
-         Cross-Origin-Opener-Policy: same-origin\r\nCross-Origin-Embedder-Policy: require-corp\r\n\
-         Connection: close\r\n\r\n",
-        body.len()
-    )?;
-    if with_body {
-        stream.write_all(body)?;
-    }
-    stream.flush()
+fn plain(status: StatusCode, text: &'static str) -> Response<Full<Bytes>> {
+    response(status, "text/plain; charset=utf-8", text.as_bytes().to_vec())
+}
+
+/// A response with the headers every response carries (hyper adds `Content-Length`, and drops
+/// the body of a HEAD request's response).
+fn response(status: StatusCode, kind: &'static str, body: Vec<u8>) -> Response<Full<Bytes>> {
+    let mut r = Response::new(Full::new(Bytes::from(body)));
+    *r.status_mut() = status;
+    let h = r.headers_mut();
+    h.insert(CONTENT_TYPE, HeaderValue::from_static(kind));
+    h.insert("x-content-type-options", HeaderValue::from_static("nosniff"));
+    h.insert(CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    h.insert("cross-origin-opener-policy", HeaderValue::from_static("same-origin"));
+    h.insert("cross-origin-embedder-policy", HeaderValue::from_static("require-corp"));
+    r
 }
 
 #[cfg(test)]
@@ -175,17 +265,28 @@ mod tests {
 
     #[test]
     fn paths_stay_inside_the_folder() {
-        let dir = std::env::temp_dir().join(format!("softstep-serve-{}", std::process::id()));
-        std::fs::create_dir_all(dir.join("assets")).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(tmp.path().join("dist/assets")).unwrap();
+        let dir = tmp.path().join("dist").canonicalize().unwrap();
         std::fs::write(dir.join("index.html"), "<p>hi</p>").unwrap();
         std::fs::write(dir.join("assets/a b.wasm"), [0u8, 97, 115, 109]).unwrap();
-        assert_eq!(resolve(&dir, "/"), Some(dir.join("index.html")));
-        assert_eq!(resolve(&dir, "/?preset=box-good"), Some(dir.join("index.html")));
-        assert_eq!(resolve(&dir, "/assets/a%20b.wasm"), Some(dir.join("assets/a b.wasm")));
-        assert_eq!(resolve(&dir, "/../Cargo.toml"), None);
-        assert_eq!(resolve(&dir, "/%2e%2e/Cargo.toml"), None);
-        assert_eq!(resolve(&dir, "/missing.js"), None);
+        std::fs::write(tmp.path().join("secret.txt"), "no").unwrap();
+        assert_eq!(resolve(&dir, "/"), Ok(dir.join("index.html")));
+        assert_eq!(resolve(&dir, "/assets/a%20b.wasm"), Ok(dir.join("assets/a b.wasm")));
+        assert_eq!(resolve(&dir, "/../secret.txt"), Err(Refusal::Malformed));
+        assert_eq!(resolve(&dir, "/%2e%2e/secret.txt"), Err(Refusal::Malformed));
+        assert_eq!(resolve(&dir, "/%ff"), Err(Refusal::Malformed));
+        assert_eq!(resolve(&dir, "/missing.js"), Err(Refusal::Missing));
+        assert_eq!(resolve(&dir, "/assets"), Err(Refusal::Missing), "a folder without index.html");
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(tmp.path().join("secret.txt"), dir.join("leak.txt")).unwrap();
+            std::os::unix::fs::symlink(tmp.path(), dir.join("up")).unwrap();
+            std::os::unix::fs::symlink(dir.join("index.html"), dir.join("home.html")).unwrap();
+            assert_eq!(resolve(&dir, "/leak.txt"), Err(Refusal::Outside));
+            assert_eq!(resolve(&dir, "/up/secret.txt"), Err(Refusal::Outside));
+            assert_eq!(resolve(&dir, "/home.html"), Ok(dir.join("index.html")), "a symlink inside is fine");
+        }
         assert_eq!(content_type(Path::new("x.wasm")), "application/wasm");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
