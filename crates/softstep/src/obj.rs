@@ -6,7 +6,9 @@
 //! uses, so a point cloud imports whole. Springs come from a [`Connect`] rule: by default the
 //! edges of the faces (`f`, closed polygons) and polylines (`l`, open) when the file has any,
 //! else none. With [`ObjOptions::triangulate`] a polygon also gets the diagonals of a fan from
-//! its first vertex (a quad's `1–3`), so that a quad mesh resists shear. Every spring has
+//! its first vertex (a quad's `1–3`), so that a quad mesh resists shear. [`Connect::KNearest`]
+//! and [`Connect::Radius`] search an R*-tree of the positions (the `rstar` crate): O(n log n),
+//! 10⁶ vertices in seconds. Every spring has
 //! stiffness [`STIFFNESS`], damping [`DAMPING`] and its initial length as rest length; each pair
 //! of particles gets at most one spring, and none joins two vertices at the same position.
 //!
@@ -20,6 +22,9 @@
 
 use std::fmt;
 use std::str::FromStr;
+
+use rstar::primitives::GeomWithData;
+use rstar::RTree;
 
 use crate::scene::{EnvironmentDef, ParticleDef, Scene, SceneError, SimulationDef, SpringDef, FORMAT};
 
@@ -37,7 +42,8 @@ pub enum Connect {
     None,
     /// The edges of the faces and polylines (see [`ObjOptions::triangulate`]).
     Edges,
-    /// Each vertex to its K nearest others.
+    /// Each vertex to its K nearest others (at K other positions: vertices at its own position
+    /// are not counted).
     KNearest(usize),
     /// Every pair at most R metres apart.
     Radius(f64),
@@ -285,36 +291,42 @@ pub fn import(text: &str, origin: &str, options: &ObjOptions) -> Result<Scene, S
     Ok(scene)
 }
 
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
-}
+/// A vertex position in the spatial index, with its vertex number.
+type Indexed = GeomWithData<[f64; 3], u32>;
 
-/// Each vertex to its `k` nearest others (ties broken arbitrarily), as `(min, max)` pairs.
+/// Each vertex to the `k` nearest positions other than its own, as `(min, max)` pairs: for each
+/// such position, its first vertex in file order. Vertices at one position (a seam) share one
+/// entry of an R*-tree (rstar), so a query costs O(log n) however many duplicates there are;
+/// ties in distance are broken by the tree's order, which depends only on the file.
 fn k_nearest(p: &[[f64; 3]], k: usize) -> Vec<(u32, u32)> {
-    let mut out = Vec::new();
-    let mut near: Vec<(f64, u32)> = Vec::with_capacity(p.len());
-    for i in 0..p.len() {
-        near.clear();
-        near.extend((0..p.len()).filter(|&j| j != i).map(|j| (dist2(p[i], p[j]), j as u32)));
-        let k = k.min(near.len());
-        if k == 0 {
-            continue;
+    // One entry per distinct position (−0 and +0 are one), carrying its first vertex.
+    let key = |v: [f64; 3]| v.map(|c| (c + 0.0).to_bits());
+    let mut order: Vec<u32> = (0..p.len() as u32).collect();
+    order.sort_by_key(|&i| (key(p[i as usize]), i));
+    let mut first = Vec::with_capacity(order.len());
+    for &i in &order {
+        if first.last().is_none_or(|&f: &u32| key(p[f as usize]) != key(p[i as usize])) {
+            first.push(i);
         }
-        near.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
-        out.extend(near[..k].iter().map(|&(_, j)| ((i as u32).min(j), (i as u32).max(j))));
+    }
+    let tree = RTree::bulk_load(first.iter().map(|&i| Indexed::new(p[i as usize], i)).collect());
+    let mut out = Vec::with_capacity(p.len().saturating_mul(k));
+    for (i, &x) in p.iter().enumerate() {
+        let i = i as u32;
+        let near = tree.nearest_neighbor_iter_with_distance_2(x).filter(|(_, d2)| *d2 > 0.0).take(k);
+        out.extend(near.map(|(n, _)| (i.min(n.data), i.max(n.data))));
     }
     out
 }
 
-/// Every pair at most `r` apart.
+/// Every pair at most `r` apart (an R*-tree query per vertex: the cost follows the pairs found,
+/// not the square of the vertex count).
 fn within_radius(p: &[[f64; 3]], r: f64) -> Vec<(u32, u32)> {
+    let tree = RTree::bulk_load(p.iter().enumerate().map(|(i, &x)| Indexed::new(x, i as u32)).collect());
     let mut out = Vec::new();
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            if dist2(p[i], p[j]) <= r * r {
-                out.push((i as u32, j as u32));
-            }
-        }
+    for (i, x) in p.iter().enumerate() {
+        let i = i as u32;
+        out.extend(tree.locate_within_distance(*x, r * r).filter(|n| n.data > i).map(|n| (i, n.data)));
     }
     out
 }

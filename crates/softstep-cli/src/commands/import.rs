@@ -16,7 +16,9 @@ pub struct Args {
     /// The OBJ file.
     pub file: PathBuf,
     /// Springs: none, edges (the faces' edges, polygons fan-triangulated, and polylines; default
-    /// when it has any), k-nearest=K, radius=R (metres).
+    /// when it has any), k-nearest=K (each vertex to its K nearest other positions), radius=R
+    /// (every pair at most R metres apart); both through a spatial index (10^6 vertices with
+    /// K = 12 take seconds).
     #[arg(long)]
     pub connect: Option<Connect>,
     /// Spring stiffness, N/m.
