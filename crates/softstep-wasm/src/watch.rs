@@ -20,6 +20,9 @@ fn failure_detail(error: &SolveError) -> (&'static str, Value) {
             "solver-failed",
             json!({"t": t, "iterations": iterations, "residual": residual, "tolerance": tolerance}),
         ),
+        SolveError::Step(StepError::TooManySubsteps { t, h, substeps, last }) => {
+            ("too-many-substeps", json!({"t": t, "h": h, "substeps": substeps, "last": last}))
+        }
         SolveError::Step(StepError::NeedsSecondOrder(m)) => ("needs-second-order", json!({"method": m})),
         SolveError::Step(StepError::NeedsJacobian(m)) => ("needs-jacobian", json!({"method": m})),
         SolveError::BudgetExhausted { t, steps, budget } => {

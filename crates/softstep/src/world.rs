@@ -27,6 +27,12 @@ use crate::state::State;
 
 /// How many contact events one step may split into before the rest is resolved by projection.
 pub const MAX_CONTACT_EVENTS: usize = 4;
+
+/// Most substeps an adaptive method may take within one world step. A step that needs more is
+/// far larger than the error control allows (a max step of 10¹¹² s, found by fuzzing the page's
+/// settings, needed ~10¹¹⁵ and froze the page): it fails with
+/// [`crate::ode::StepError::TooManySubsteps`] instead, in bounded time.
+pub const MAX_SUBSTEPS: u32 = 100_000;
 /// Trials to locate one time of contact, at most (aimed ones, or halvings: h / 2¹⁶ at worst).
 pub const CONTACT_BISECTIONS: usize = 16;
 /// The contact tolerance, as a fraction of the box's largest half-size (0.75 mm in the classic
@@ -452,9 +458,15 @@ impl World {
     fn integrate_and_collide(&mut self, h: f64) -> Result<(), StepError> {
         let mut left = h;
         let mut events = 0;
+        let mut substeps = 0;
         loop {
             let cut = if events < MAX_CONTACT_EVENTS { self.predicted_contact(left) } else { None };
             let report = self.integrate(cut.unwrap_or(left))?;
+            substeps += 1;
+            if substeps > MAX_SUBSTEPS && left - report.h > h * 1e-12 {
+                let t = self.state.t;
+                return Err(StepError::TooManySubsteps { t, h, substeps: MAX_SUBSTEPS, last: report.h });
+            }
             let (taken, bounced) = self.resolve_collisions(report.h, events == MAX_CONTACT_EVENTS)?;
             self.state.t += taken;
             left -= taken;
@@ -464,9 +476,9 @@ impl World {
             if bounced {
                 self.solver.restart();
             }
-            // Adaptive methods progress by at least min(min_step, left) a substep (or fail),
-            // fixed-step ones cover `left` unless a contact or a predicted contact cuts it
-            // (together at most MAX_CONTACT_EVENTS times): bounded.
+            // Adaptive methods progress by at least min(min_step, left) a substep (or fail), at
+            // most MAX_SUBSTEPS times; fixed-step ones cover `left` unless a contact or a
+            // predicted contact cuts it (together at most MAX_CONTACT_EVENTS times): bounded.
             if left <= h * 1e-12 || !self.state.is_finite() {
                 return Ok(());
             }

@@ -215,6 +215,19 @@ pub enum StepError {
         /// The relative residual asked for.
         tolerance: f64,
     },
+    /// One world step needed more than [`crate::world::MAX_SUBSTEPS`] substeps of an adaptive
+    /// method: the step is far larger than its error control allows (lower the max step).
+    #[error("the step h = {h:e} s at t = {t:.6} s needs more than {substeps} substeps of the adaptive method (the last {last:e} s): lower the max step")]
+    TooManySubsteps {
+        /// Where it gave up (the start of the last substep), s.
+        t: f64,
+        /// The step asked for, s.
+        h: f64,
+        /// Substeps taken before giving up.
+        substeps: u32,
+        /// The last substep, s.
+        last: f64,
+    },
 }
 
 /// One integration method. Implementations keep only the memory the method itself has (none

@@ -1,0 +1,34 @@
+//! Inputs the fuzzers found (fuzz/, `make fuzz`), kept as regression tests: the page's settings
+//! with any values are applied or refused with a message, and a frame stays bounded.
+
+use std::sync::mpsc;
+use std::time::Duration;
+
+use softstep_wasm::Sim;
+
+/// Runs `f` on its own thread; fails if it takes longer than `limit` (a hang must fail the test,
+/// not stall the suite).
+fn within(limit: Duration, f: impl FnOnce() + Send + 'static) {
+    let (done, wait) = mpsc::channel();
+    std::thread::spawn(move || {
+        f();
+        let _ = done.send(());
+    });
+    wait.recv_timeout(limit).expect("finished in time, without a panic");
+}
+
+#[test]
+fn a_huge_max_step_under_an_adaptive_method_gives_a_bounded_frame() {
+    // url_params, timeout: rope-8, maxStep 5.6e112, doubling-euler, 3.6e9 steps per frame.
+    within(Duration::from_secs(10), || {
+        let mut sim = Sim::from_preset("rope-8").unwrap();
+        let _ = sim.set_max_step(5.613338459844751e112);
+        let _ = sim.set_gravity(-3.1296743780594755e105, -3.1299510524099795e105, -3.1299510524099795e105);
+        let _ = sim.set_method("doubling-euler");
+        let _ = sim.set_steps_per_frame(3_587_560_917);
+        let _ = sim.set_gravity(1.021074482e-314, 0.0, 0.0);
+        let _ = sim.advance(1.0 / 60.0, 64);
+        let failure = sim.failure_json();
+        assert!(failure.contains("too-many-substeps"), "the failure is named: {failure}");
+    });
+}
