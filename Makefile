@@ -1,5 +1,5 @@
 # softstep: the two set-up commands are `make demo` and `make test`.
-.PHONY: demo test check test-rust test-web bench bench-web bench-lab scenes figures showcase setup
+.PHONY: demo test check test-rust test-web bench bench-web bench-lab bench-import fuzz scenes figures showcase setup
 
 CARGO ?= cargo
 SOFTSTEP = target/release/softstep
@@ -49,6 +49,14 @@ bench-web: setup
 ## bench-lab: dormand-prince against SciPy's RK45 on the Brusselator
 bench-lab:
 	python3 scripts/bench-brusselator.py
+
+## bench-import: `softstep import --connect k-nearest=12` on 10^6 scattered points (N=, K= to change)
+bench-import:
+	scripts/bench-import.sh
+
+## fuzz: each cargo-fuzz target (scene JSON, OBJ, URL parameters, CLI numbers) for FUZZ_SECONDS (default 60)
+fuzz:
+	scripts/fuzz.sh
 
 ## scenes: rewrite scenes/*.json from the built-in presets
 scenes:
