@@ -32,3 +32,23 @@ fn a_huge_max_step_under_an_adaptive_method_gives_a_bounded_frame() {
         assert!(failure.contains("too-many-substeps"), "the failure is named: {failure}");
     });
 }
+
+#[test]
+fn a_huge_max_step_on_a_lattice_fails_once_within_a_bounded_frame() {
+    // url_params, timeout: jello-3 under doubling-euler, maxStep 5.6e112, frames of any length
+    // (NaN, negative, 5.6e112 s) between setters, 3.5e9 steps per frame.
+    within(Duration::from_secs(10), || {
+        let mut sim = Sim::from_preset("jello-3").unwrap();
+        let _ = sim.set_method("doubling-euler");
+        for frame in [f64::NAN, -1.1660692417704552e304, 5.6136393668630466e112] {
+            let _ = sim.advance(frame, 16);
+        }
+        let _ = sim.set_max_step(5.613338459844751e112);
+        let _ = sim.set_steps_per_frame(3_486_502_863);
+        for frame in [f64::NAN, -2.8776580341919888e76, 1.0 / 60.0] {
+            let _ = sim.advance(frame, 16);
+        }
+        let failure = sim.failure_json();
+        assert!(failure.contains("too-many-substeps"), "the failure is named: {failure}");
+    });
+}

@@ -32,7 +32,7 @@ pub const MAX_CONTACT_EVENTS: usize = 4;
 /// far larger than the error control allows (a max step of 10¹¹² s, found by fuzzing the page's
 /// settings, needed ~10¹¹⁵ and froze the page): it fails with
 /// [`crate::ode::StepError::TooManySubsteps`] instead, in bounded time.
-pub const MAX_SUBSTEPS: u32 = 100_000;
+pub const MAX_SUBSTEPS: u32 = 10_000;
 /// Trials to locate one time of contact, at most (aimed ones, or halvings: h / 2¹⁶ at worst).
 pub const CONTACT_BISECTIONS: usize = 16;
 /// The contact tolerance, as a fraction of the box's largest half-size (0.75 mm in the classic
