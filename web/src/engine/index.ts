@@ -120,6 +120,8 @@ export type FailureDetail =
   /** An implicit method's inner linear solve did not reach its tolerance. */
   | { kind: 'solver-failed'; detail: { t: number; iterations: number; residual: number; tolerance: number } }
   | { kind: 'budget-exhausted'; detail: { t: number; steps: number; budget: number } }
+  /** An adaptive method needed more than the engine's MAX_SUBSTEPS substeps in one step `h`. */
+  | { kind: 'too-many-substeps'; detail: { t: number; h: number; substeps: number; last: number } }
   | { kind: 'non-finite'; detail: { t: number } }
   | { kind: 'needs-second-order' | 'needs-jacobian'; detail: { method: string } }
   | { kind: 'control'; detail: { field: string; problem: string } };
