@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # make fuzz: runs each cargo-fuzz target (fuzz/fuzz_targets: scene_json, obj_import, url_params,
 # cli_numbers) for FUZZ_SECONDS (default 60) one after another, each corpus seeded from scenes/
-# (fuzz/seeds.py). FUZZ_TARGETS picks some; FUZZ_JOBS runs that many in parallel.
+# (fuzz/seeds.py). FUZZ_TARGETS picks some; FUZZ_JOBS runs that many in parallel; FUZZ_TIMEOUT
+# (default 10 s) is how long one input may run before it counts as a hang.
 #
 # cargo-fuzz wants a nightly compiler for its -Z flags; here the stable toolchain is told to
 # accept them (RUSTC_BOOTSTRAP=1), so no nightly is needed. libFuzzer's coverage comes from
@@ -24,7 +25,7 @@ run() {
   local t="$1" rc=0
   mkdir -p "target/fuzz-logs"
   cargo fuzz run --fuzz-dir fuzz --sanitizer none "$t" "$corpus/$t" -- \
-    -max_total_time="$seconds" -max_len=8192 -timeout=10 -rss_limit_mb=4096 -print_final_stats=1 \
+    -max_total_time="$seconds" -max_len=8192 -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=4096 -print_final_stats=1 \
     >"target/fuzz-logs/$t.log" 2>&1 || rc=$?
   echo "fuzz $t: $(grep -E '^stat::number_of_executed_units' "target/fuzz-logs/$t.log" | awk '{print $2}') executions (run for at most ${seconds} s), exit $rc (log: target/fuzz-logs/$t.log)"
   return $rc

@@ -52,3 +52,19 @@ fn a_huge_max_step_on_a_lattice_fails_once_within_a_bounded_frame() {
         assert!(failure.contains("too-many-substeps"), "the failure is named: {failure}");
     });
 }
+
+#[test]
+fn bulirsch_stoer_at_a_huge_fixed_step_fails_within_a_bounded_frame() {
+    // url_params, slow input: jello-3, bulirsch-stoer, fixed step, maxStep 1.08e16, a frame of
+    // 1.12e16 s: ~10^4 substeps of 37 evaluations, then the failure.
+    within(Duration::from_secs(30), || {
+        let mut sim = Sim::from_preset("jello-3").unwrap();
+        let _ = sim.set_fixed_step(true);
+        let _ = sim.set_method("bulirsch-stoer");
+        let _ = sim.set_max_step(1.0843961455673344e16);
+        let _ = sim.advance(1.1210620556804094e16, 16);
+        let _ = sim.advance(1.0843460982538238e16, 16);
+        let failure = sim.failure_json();
+        assert!(failure.contains("too-many-substeps"), "the failure is named: {failure}");
+    });
+}
