@@ -1,5 +1,5 @@
 # softstep: the two set-up commands are `make demo` and `make test`.
-.PHONY: demo test check test-rust test-web bench bench-web bench-lab presets-sweep scenes figures showcase setup
+.PHONY: demo test check test-rust test-web bench bench-web bench-lab presets-sweep bench-import fuzz scenes figures showcase setup
 
 CARGO ?= cargo
 SOFTSTEP = target/release/softstep
@@ -56,6 +56,14 @@ bench-lab:
 presets-sweep:
 	$(CARGO) build -q --release -p softstep-cli
 	python3 scripts/presets-sweep.py $(SOFTSTEP)
+
+## bench-import: `softstep import --connect k-nearest=12` on 10^6 scattered points (N=, K= to change)
+bench-import:
+	scripts/bench-import.sh
+
+## fuzz: each cargo-fuzz target (scene JSON, OBJ, URL parameters, CLI numbers) for FUZZ_SECONDS (default 60)
+fuzz:
+	scripts/fuzz.sh
 
 ## scenes: rewrite scenes/*.json from the built-in presets
 scenes:

@@ -100,7 +100,7 @@ impl Default for StepControl {
 }
 
 /// Largest [`StepControl::substeps`] and [`StepControl::constraint_iterations`].
-pub const MAX_SUBSTEPS: u32 = 10_000;
+pub const MAX_SUBSTEP_SETTING: u32 = 10_000;
 
 /// A step setting that is out of range: which field, and why.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -142,8 +142,11 @@ impl StepControl {
         // Bounded, so one step can never ask for an unbounded amount of work.
         for (field, n) in [("substeps", self.substeps), ("constraint_iterations", self.constraint_iterations)]
         {
-            if !(1..=MAX_SUBSTEPS).contains(&n) {
-                return bad(field, format!("must be a whole number from 1 to {MAX_SUBSTEPS}, got {n}"));
+            if !(1..=MAX_SUBSTEP_SETTING).contains(&n) {
+                return bad(
+                    field,
+                    format!("must be a whole number from 1 to {MAX_SUBSTEP_SETTING}, got {n}"),
+                );
             }
         }
         Ok(())
