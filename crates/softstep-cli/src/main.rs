@@ -48,6 +48,8 @@ enum Command {
     Convergence(commands::convergence::Args),
     /// Measure an integrator's stability limits on linear test problems.
     Stability(commands::stability::Args),
+    /// Run a grid of runs or diagnoses (scenes × overrides × integrators × steps) into a CSV table.
+    Sweep(commands::sweep::Args),
 }
 
 /// The integrators, from the engine's one table of their facts (for `--help`).
@@ -75,6 +77,7 @@ fn main() -> ExitCode {
         Command::Figures(args) => commands::figures::main(args),
         Command::Convergence(args) => commands::convergence::main(args),
         Command::Stability(args) => commands::stability::main(args),
+        Command::Sweep(args) => commands::sweep::main(args),
     };
     match result {
         Ok(code) => code,

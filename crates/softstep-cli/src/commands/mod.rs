@@ -9,3 +9,4 @@ pub mod run;
 pub mod scenes;
 pub mod serve;
 pub mod stability;
+pub mod sweep;

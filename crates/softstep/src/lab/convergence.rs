@@ -1,8 +1,10 @@
 //! Convergence: the error at a final time against the step size, and the order as the slope of
 //! log(error) against log(h) (least squares). A method of order p has error ≈ C hᵖ for small h.
 
+use crate::forces::{ExternalForces, ParticleSystem};
 use crate::integrate::Method;
 use crate::ode::{solve, Ode, SolveError, Solver, StepControl};
+use crate::Scene;
 
 /// One measurement.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -71,4 +73,40 @@ pub fn fit_slope(points: &[(f64, f64)]) -> f64 {
 /// The fitted order of a set of convergence points.
 pub fn order(points: &[ConvergencePoint]) -> f64 {
     fit_slope(&points.iter().map(|p| (p.h, p.error)).collect::<Vec<_>>())
+}
+
+/// One method's convergence on a scene.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MethodConvergence {
+    /// The method.
+    pub method: Method,
+    /// Its nominal order.
+    pub order: u32,
+    /// Least-squares slope of log error against log h.
+    pub slope: f64,
+    /// The measurements.
+    pub points: Vec<ConvergencePoint>,
+}
+
+/// Steps of the convergence study: 2⁻⁸ … 2⁻¹² s (2⁻⁶ … 2⁻¹⁰ s for fourth order and up, whose
+/// errors reach round-off sooner).
+pub fn convergence_steps(method: Method) -> Vec<f64> {
+    let (a, b) = if method.order() >= 4 { (6, 10) } else { (8, 12) };
+    (a..=b).map(|k| 0.5f64.powi(k)).collect()
+}
+
+/// Convergence of `method` on a collision-free scene (its box is never reached) over `t_end`,
+/// against a Bulirsch–Stoer reference at tolerance 1e-14. `scene` must be valid ([`Scene::validate`]).
+pub fn scene_convergence(
+    scene: &Scene,
+    method: Method,
+    t_end: f64,
+    hs: &[f64],
+) -> Result<MethodConvergence, SolveError> {
+    let (model, state, _, _) = scene.build("scene").expect("a valid scene");
+    let ext = ExternalForces::default();
+    let mut sys = ParticleSystem::new(&model, &ext);
+    let r = reference(&mut sys, state.y(), t_end)?;
+    let points = convergence(&mut sys, method, state.y(), t_end, &r, hs)?;
+    Ok(MethodConvergence { method, order: method.order(), slope: order(&points), points })
 }

@@ -7,12 +7,14 @@
 //! - [`mod@convergence`]: error at a final time against the step, and the fitted order;
 //! - [`mod@diagnose`]: the column's "halve the step" test and its verdict;
 //! - [`stability`]: the largest stable step on a linear test problem, by bisection;
-//! - [`work_precision`]: error against right-hand-side evaluations.
+//! - [`work_precision`]: error against right-hand-side evaluations;
+//! - [`sweep`]: a grid of runs or diagnoses over scenes, overrides, integrators and steps.
 
 pub mod convergence;
 pub mod diagnose;
 pub mod problems;
 pub mod stability;
+pub mod sweep;
 pub mod work_precision;
 
 pub use convergence::{convergence, fit_slope, ConvergencePoint};

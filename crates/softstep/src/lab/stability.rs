@@ -161,3 +161,46 @@ pub fn amplification_limit(method: Method, problem: StabilityProblem, cap: f64) 
     }
     None
 }
+
+/// One method's stability limits.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MethodStability {
+    /// The method.
+    pub method: Method,
+    /// Largest stable h·|λ| on the negative real axis (`None`: unbounded).
+    pub real_axis: Option<f64>,
+    /// Largest stable h·ω on the undamped oscillator (`None`: unbounded).
+    pub undamped: Option<f64>,
+    /// Largest stable h·ω on the damped oscillator with ζ = [`DAMPING_RATIO`].
+    pub damped: Option<f64>,
+    /// Theory for the real axis, where known.
+    pub real_axis_theory: Option<f64>,
+    /// Theory for the undamped oscillator, where known.
+    pub undamped_theory: Option<f64>,
+    /// Theory for the damped oscillator: from the eigenvalues of the one-step amplification
+    /// matrix (one-step methods only).
+    pub damped_theory: Option<f64>,
+}
+
+/// Damping ratio of the damped oscillator in the stability study.
+pub const DAMPING_RATIO: f64 = 0.2;
+/// Largest h·ω searched; beyond it a method counts as unconditionally stable.
+pub const STABILITY_CAP: f64 = 100.0;
+
+/// Stability limits of one fixed-step method.
+pub fn method_stability(method: Method) -> MethodStability {
+    let damped = StabilityProblem::Damped(DAMPING_RATIO);
+    MethodStability {
+        method,
+        real_axis: stability_limit(method, StabilityProblem::RealAxis, STABILITY_CAP),
+        undamped: stability_limit(method, StabilityProblem::Undamped, STABILITY_CAP),
+        damped: stability_limit(method, damped, STABILITY_CAP),
+        real_axis_theory: StabilityProblem::RealAxis.theory(method),
+        undamped_theory: StabilityProblem::Undamped.theory(method),
+        damped_theory: if method.is_multistep() {
+            None
+        } else {
+            amplification_limit(method, damped, STABILITY_CAP)
+        },
+    }
+}

@@ -2,10 +2,9 @@
 //! function is one figure's recipe — which problem, which methods, which steps — computed with
 //! the engine's laboratory measurements ([`softstep::lab`]); [`super`] draws and writes them.
 
-use softstep::forces::{ExternalForces, ParticleSystem};
 use softstep::integrate::Method;
-use softstep::lab::convergence::{convergence, order, reference, ConvergencePoint};
-use softstep::lab::stability::{amplification_limit, stability_limit, StabilityProblem};
+pub use softstep::lab::convergence::{convergence_steps, scene_convergence, MethodConvergence};
+pub use softstep::lab::stability::{method_stability, MethodStability, DAMPING_RATIO, STABILITY_CAP};
 use softstep::lab::work_precision::{self, WorkPoint};
 use softstep::ode::SolveError;
 use softstep::presets::preset;
@@ -47,42 +46,6 @@ pub fn decay(h_kd: f64) -> DecayFigure {
     }
 }
 
-/// One method's convergence on the pendulum scene.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct MethodConvergence {
-    /// The method.
-    pub method: Method,
-    /// Its nominal order.
-    pub order: u32,
-    /// Least-squares slope of log error against log h.
-    pub slope: f64,
-    /// The measurements.
-    pub points: Vec<ConvergencePoint>,
-}
-
-/// Steps of the convergence study: 2⁻⁸ … 2⁻¹² s (2⁻⁶ … 2⁻¹⁰ s for fourth order and up, whose
-/// errors reach round-off sooner).
-pub fn convergence_steps(method: Method) -> Vec<f64> {
-    let (a, b) = if method.order() >= 4 { (6, 10) } else { (8, 12) };
-    (a..=b).map(|k| 0.5f64.powi(k)).collect()
-}
-
-/// Convergence of `method` on a collision-free scene (its box is never reached) over `t_end`,
-/// against a Bulirsch–Stoer reference at tolerance 1e-14.
-pub fn scene_convergence(
-    scene: &softstep::Scene,
-    method: Method,
-    t_end: f64,
-    hs: &[f64],
-) -> Result<MethodConvergence, SolveError> {
-    let (model, state, _, _) = scene.build("scene").expect("a valid scene");
-    let ext = ExternalForces::default();
-    let mut sys = ParticleSystem::new(&model, &ext);
-    let r = reference(&mut sys, state.y(), t_end)?;
-    let points = convergence(&mut sys, method, state.y(), t_end, &r, hs)?;
-    Ok(MethodConvergence { method, order: method.order(), slope: order(&points), points })
-}
-
 /// The `convergence` figure: every fixed-step method on the pendulum (a 1 kg bob on a ks = 50
 /// spring swinging from a pivot: smooth, nonlinear, never touching a wall) over 2 s.
 pub fn pendulum_convergence() -> Result<Vec<MethodConvergence>, SolveError> {
@@ -92,49 +55,6 @@ pub fn pendulum_convergence() -> Result<Vec<MethodConvergence>, SolveError> {
         .filter(|m| !m.is_adaptive())
         .map(|&m| scene_convergence(&scene, m, 2.0, &convergence_steps(m)))
         .collect()
-}
-
-/// One method's stability limits.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct MethodStability {
-    /// The method.
-    pub method: Method,
-    /// Largest stable h·|λ| on the negative real axis (`None`: unbounded).
-    pub real_axis: Option<f64>,
-    /// Largest stable h·ω on the undamped oscillator (`None`: unbounded).
-    pub undamped: Option<f64>,
-    /// Largest stable h·ω on the damped oscillator with ζ = [`DAMPING_RATIO`].
-    pub damped: Option<f64>,
-    /// Theory for the real axis, where known.
-    pub real_axis_theory: Option<f64>,
-    /// Theory for the undamped oscillator, where known.
-    pub undamped_theory: Option<f64>,
-    /// Theory for the damped oscillator: from the eigenvalues of the one-step amplification
-    /// matrix (one-step methods only).
-    pub damped_theory: Option<f64>,
-}
-
-/// Damping ratio of the damped oscillator in the stability study.
-pub const DAMPING_RATIO: f64 = 0.2;
-/// Largest h·ω searched; beyond it a method counts as unconditionally stable.
-pub const STABILITY_CAP: f64 = 100.0;
-
-/// Stability limits of one fixed-step method.
-pub fn method_stability(method: Method) -> MethodStability {
-    let damped = StabilityProblem::Damped(DAMPING_RATIO);
-    MethodStability {
-        method,
-        real_axis: stability_limit(method, StabilityProblem::RealAxis, STABILITY_CAP),
-        undamped: stability_limit(method, StabilityProblem::Undamped, STABILITY_CAP),
-        damped: stability_limit(method, damped, STABILITY_CAP),
-        real_axis_theory: StabilityProblem::RealAxis.theory(method),
-        undamped_theory: StabilityProblem::Undamped.theory(method),
-        damped_theory: if method.is_multistep() {
-            None
-        } else {
-            amplification_limit(method, damped, STABILITY_CAP)
-        },
-    }
 }
 
 /// The `stability` figure: every fixed-step method.
