@@ -1,5 +1,5 @@
 # softstep: the two set-up commands are `make demo` and `make test`.
-.PHONY: demo test check test-rust test-web bench bench-web bench-lab scenes figures showcase setup
+.PHONY: demo test check test-rust test-web test-python bench bench-web bench-lab scenes figures showcase setup
 
 CARGO ?= cargo
 SOFTSTEP = target/release/softstep
@@ -22,8 +22,9 @@ showcase:
 print(f\"gona-blow, {r['integrator']:>8} at dt 0.01: \" + (f\"EXPLODES at t = {r['exploded_at']:.2f} s ({r['reason']})\" if r['exploded'] else f\"stable for 100 s, {r['force_evaluations']} force evaluations\"))"; \
 	done
 
-## test: install what the tests need, then formatting, lints, every Rust test and the browser tests
-test: setup check test-rust test-web
+## test: install what the tests need, then formatting, lints, every Rust test, the browser tests
+## and the Python package's tests
+test: setup check test-rust test-web test-python
 
 setup:
 	scripts/setup.sh
@@ -37,6 +38,10 @@ test-rust:
 
 test-web:
 	scripts/test-web.sh
+
+## test-python: build the wheel into target/py-venv (packages from PyPI) and run python/tests
+test-python:
+	scripts/test-python.sh
 
 ## bench: spring evaluations per second against the C reference (jello-20, RK4), and the ratio
 bench:

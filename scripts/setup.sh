@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what building and testing softstep needs beyond Rust itself, each only when missing:
 # Debian packages (fontconfig headers and a font for the figures' PNG text, chromium for the
-# browser tests) and the Rust components (rustfmt, clippy). The wasm target, wasm-bindgen-cli and
+# browser tests), python3-venv when Python cannot make a virtual environment, and the Rust
+# components (rustfmt, clippy). The wasm target, wasm-bindgen-cli and
 # the npm packages are installed by scripts/build-web.sh.
 set -euo pipefail
 
@@ -15,6 +16,12 @@ if [ ${#need[@]} -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   $SUDO apt-get update -qq
   $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
+fi
+# The Python package's tests make a virtual environment (scripts/build-python.sh).
+if ! python3 -c "import venv, ensurepip" >/dev/null 2>&1; then
+  echo "setup: installing python3-venv"
+  if [ "$(id -u)" != 0 ]; then SUDO=sudo; else SUDO=; fi
+  $SUDO apt-get install -y -qq python3-venv >/dev/null
 fi
 for component in rustfmt clippy; do
   rustup component list --installed 2>/dev/null | grep -q "^$component" || rustup component add "$component"

@@ -230,7 +230,7 @@ impl Sweep {
             mode: spec.mode,
         };
         let cells = sweep.grid_sizes().iter().try_fold(1usize, |n, &k| n.checked_mul(k));
-        if !cells.is_some_and(|n| n <= MAX_CELLS) {
+        if cells.is_none_or(|n| n > MAX_CELLS) {
             return Err(spec_error(origin, "", format!("the grid has more than {MAX_CELLS} cells")));
         }
         // Each value on its own must give a valid scene (a combination is checked when its cell
