@@ -31,7 +31,8 @@ from ._softstep import (
     presets,
     stability,
 )
-from .sweep import sweep
+from . import figures
+from .sweep import Table, sweep
 
 __version__ = _softstep.__version__
 
@@ -46,6 +47,8 @@ __all__ = [
     "integrators",
     "presets",
     "sweep",
+    "Table",
+    "figures",
 ]
 
 
