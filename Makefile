@@ -1,5 +1,5 @@
 # softstep: the two set-up commands are `make demo` and `make test`.
-.PHONY: demo test check test-rust test-web test-python bench bench-web bench-lab scenes figures showcase setup
+.PHONY: demo test check test-rust test-web test-python bench bench-python bench-web bench-lab scenes figures showcase setup
 
 CARGO ?= cargo
 SOFTSTEP = target/release/softstep
@@ -50,6 +50,11 @@ bench:
 ## bench-web: jello-10 in headless Chromium against the native engine
 bench-web: setup
 	scripts/bench-web.sh
+
+## bench-python: 10,000 box-good runs through softstep.sweep against softstep sweep, and Dask 2 workers against 1
+bench-python:
+	$(CARGO) build -q --release -p softstep-cli
+	SOFTSTEP_CLI=$(SOFTSTEP) $$(scripts/build-python.sh) scripts/bench-python.py
 
 ## bench-lab: dormand-prince against SciPy's RK45 on the Brusselator
 bench-lab:

@@ -109,7 +109,7 @@ def test_the_gil_is_released_while_the_engine_runs():
     t = threading.Thread(target=count)
     t.start()
     started = time.perf_counter()
-    w.advance(0.5)
+    w.advance(2.0)
     elapsed = time.perf_counter() - started
     stop.set()
     t.join()
@@ -131,8 +131,11 @@ def test_ctrl_c_interrupts_a_long_run_cleanly():
 
 def test_a_progress_callback_sees_the_simulated_time():
     seen = []
-    World(Scene.preset("jello-8"), integrator="rk4", dt=0.001).run(0.4, every=0.1, progress=seen.append)
-    assert seen and all(0 < t <= 0.4 for t in seen) and seen == sorted(seen)
+    w = World(Scene.preset("jello-8"), integrator="rk4", dt=0.001)
+    w.run(3.0, every=0.5, progress=seen.append)
+    # About ten times a second while it runs (a run of under 0.1 s: none), then its end.
+    assert seen[-1] == w.time and abs(w.time - 3.0) < 1e-9
+    assert all(0 < t <= 3.0 for t in seen) and seen == sorted(seen)
 
 
 def test_a_tqdm_bar_shows_a_run(capsys):

@@ -3,8 +3,8 @@
 
 use pyo3::prelude::*;
 use serde::Serialize;
-use softstep::lab::convergence::{convergence_steps, scene_convergence, ConvergencePoint};
-use softstep::lab::stability::{method_stability, DAMPING_RATIO, STABILITY_CAP};
+use softstep::lab::convergence::{convergence_report, convergence_steps};
+use softstep::lab::stability::stability_report;
 use softstep::Method;
 
 use crate::scene::Scene;
@@ -38,22 +38,6 @@ pub fn diagnose<'py>(
     to_py(py, &d)
 }
 
-/// `softstep convergence --json`.
-#[derive(Serialize)]
-struct ConvergenceReport {
-    scene: String,
-    integrator: Method,
-    duration: f64,
-    nominal_order: u32,
-    measured_order: f64,
-    at_round_off: bool,
-    points: Vec<ConvergencePoint>,
-}
-
-/// Errors below this (relative to 1 m, the scale of every preset) are round-off, not truncation
-/// (the CLI's `convergence` threshold).
-const ROUND_OFF: f64 = 1e-11;
-
 /// An integrator's convergence on a collision-free scene, as `softstep convergence --json`: the
 /// error at `duration` against each step (default 2⁻⁸…2⁻¹² s, 2⁻⁶…2⁻¹⁰ s for order ≥ 4) and
 /// the fitted order, against a Bulirsch–Stoer reference at 1e-14 (walls ignored).
@@ -74,34 +58,10 @@ pub fn convergence<'py>(
     if steps.len() < 2 {
         return Err(argument_error("steps", "give at least two steps to fit a slope"));
     }
-    let c = py
-        .detach(|| scene_convergence(&scene.scene, m, duration, &steps))
+    let report = py
+        .detach(|| convergence_report(&scene.scene, m, duration, &steps))
         .map_err(|e| argument_error("integrator", format!("{m}: {e}")))?;
-    let report = ConvergenceReport {
-        scene: scene.scene.name.clone(),
-        integrator: m,
-        duration,
-        nominal_order: c.order,
-        measured_order: c.slope,
-        at_round_off: c.points.iter().all(|p| p.error < ROUND_OFF),
-        points: c.points,
-    };
     to_py(py, &report)
-}
-
-#[derive(Serialize)]
-struct Limit {
-    problem: &'static str,
-    measured: Option<f64>,
-    theory: Option<f64>,
-}
-
-#[derive(Serialize)]
-struct StabilityReport {
-    integrator: Method,
-    cap: f64,
-    damping_ratio: f64,
-    limits: Vec<Limit>,
 }
 
 /// An integrator's stability limits on the three linear test problems, as
@@ -109,17 +69,7 @@ struct StabilityReport {
 #[pyfunction]
 pub fn stability<'py>(py: Python<'py>, integrator: &str) -> PyResult<Bound<'py, PyAny>> {
     let m = method(integrator)?;
-    let s = py.detach(|| method_stability(m));
-    let report = StabilityReport {
-        integrator: m,
-        cap: STABILITY_CAP,
-        damping_ratio: DAMPING_RATIO,
-        limits: vec![
-            Limit { problem: "real-axis", measured: s.real_axis, theory: s.real_axis_theory },
-            Limit { problem: "undamped", measured: s.undamped, theory: s.undamped_theory },
-            Limit { problem: "damped", measured: s.damped, theory: s.damped_theory },
-        ],
-    };
+    let report = py.detach(|| stability_report(m));
     to_py(py, &report)
 }
 

@@ -197,6 +197,10 @@ impl World {
         if let Some(e) = watch.error {
             return Err(e);
         }
+        if let Some(p) = progress {
+            // The last word: where the run ended (a bar ends full, or where it stopped).
+            p.call1(py, (self.get_mut().state().t,))?;
+        }
         if let Some(Stop::Failed { error: softstep::ode::SolveError::Control(c), .. }) = &stop {
             // A bad duration is the caller's argument, not a failed integrator.
             if c.field == "duration" {
@@ -327,7 +331,7 @@ impl World {
 
     /// Runs `duration` seconds; returns `(report_json, times, positions, velocities, energy)`
     /// sampled every `every` simulated seconds (default: every step), the start included.
-    /// `progress(t)` is called about ten times a second when given. (`softstep.World.run`
+    /// `progress(t)` is called about ten times a second when given, and once at the end. (`softstep.World.run`
     /// wraps this.)
     #[pyo3(signature = (duration, every = None, progress = None))]
     #[allow(clippy::type_complexity)]

@@ -87,7 +87,8 @@ class World(_softstep.World):
 
         Samples the trajectory every ``every`` simulated seconds (default: every step; the start
         is the first sample). ``progress=True`` shows a tqdm bar (``tqdm.auto``: a widget in a
-        notebook); a callable is called with the simulated time about ten times a second.
+        notebook); a callable is called with the simulated time about ten times a second and
+        once at the end.
         Ctrl-C stops the run with ``KeyboardInterrupt``, the world kept at its last step. An
         explosion is not an exception: the report says ``exploded`` and why.
         """

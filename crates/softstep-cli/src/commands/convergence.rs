@@ -7,11 +7,9 @@
 
 use std::process::ExitCode;
 
-use serde::Serialize;
-use softstep::lab::convergence::ConvergencePoint;
+use softstep::lab::convergence::{convergence_report, convergence_steps};
 use softstep::Method;
 
-use super::figures::data::{convergence_steps, scene_convergence};
 use crate::error::{positive_seconds, CliError, CliResult};
 use crate::load;
 
@@ -35,23 +33,6 @@ pub struct Args {
     pub json: bool,
 }
 
-/// The `--json` report.
-#[derive(Serialize)]
-pub struct Report {
-    pub scene: String,
-    pub integrator: Method,
-    pub duration: f64,
-    pub nominal_order: u32,
-    pub measured_order: f64,
-    /// True when every error is within a few hundred ulps of the state's size: the motion is too
-    /// simple (free fall, rigid drift) for the method to make an error, and the slope means nothing.
-    pub at_round_off: bool,
-    pub points: Vec<ConvergencePoint>,
-}
-
-/// Errors below this (relative to 1 m, the scale of every preset) are round-off, not truncation.
-const ROUND_OFF: f64 = 1e-11;
-
 /// Runs the command.
 pub fn main(args: Args) -> CliResult {
     let loaded = load::scene(&args.scene)?;
@@ -60,17 +41,8 @@ pub fn main(args: Args) -> CliResult {
     if steps.len() < 2 {
         return Err(CliError::Input("--steps: give at least two steps to fit a slope".into()));
     }
-    let m = scene_convergence(&loaded.scene, args.integrator, args.duration, &steps)
+    let report = convergence_report(&loaded.scene, args.integrator, args.duration, &steps)
         .map_err(|e| CliError::Input(format!("--integrator {}: {e}", args.integrator)))?;
-    let report = Report {
-        scene: loaded.scene.name.clone(),
-        integrator: args.integrator,
-        duration: args.duration,
-        nominal_order: m.order,
-        measured_order: m.slope,
-        at_round_off: m.points.iter().all(|p| p.error < ROUND_OFF),
-        points: m.points,
-    };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
     } else {

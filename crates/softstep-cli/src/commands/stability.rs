@@ -6,10 +6,9 @@
 
 use std::process::ExitCode;
 
-use serde::Serialize;
+use softstep::lab::stability::{stability_report, DAMPING_RATIO};
 use softstep::Method;
 
-use super::figures::data::{method_stability, DAMPING_RATIO, STABILITY_CAP};
 use crate::error::CliResult;
 
 /// Arguments of `softstep stability`.
@@ -24,38 +23,9 @@ pub struct Args {
     pub json: bool,
 }
 
-/// One test problem's numbers.
-#[derive(Serialize)]
-pub struct Limit {
-    pub problem: &'static str,
-    /// Largest stable h·|λ|; null: unbounded (stable up to `cap`).
-    pub measured: Option<f64>,
-    /// Theory, where known; null otherwise.
-    pub theory: Option<f64>,
-}
-
-/// The `--json` report.
-#[derive(Serialize)]
-pub struct Report {
-    pub integrator: Method,
-    pub cap: f64,
-    pub damping_ratio: f64,
-    pub limits: Vec<Limit>,
-}
-
 /// Runs the command.
 pub fn main(args: Args) -> CliResult {
-    let s = method_stability(args.integrator);
-    let report = Report {
-        integrator: args.integrator,
-        cap: STABILITY_CAP,
-        damping_ratio: DAMPING_RATIO,
-        limits: vec![
-            Limit { problem: "real-axis", measured: s.real_axis, theory: s.real_axis_theory },
-            Limit { problem: "undamped", measured: s.undamped, theory: s.undamped_theory },
-            Limit { problem: "damped", measured: s.damped, theory: s.damped_theory },
-        ],
-    };
+    let report = stability_report(args.integrator);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
     } else {

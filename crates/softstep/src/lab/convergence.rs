@@ -110,3 +110,46 @@ pub fn scene_convergence(
     let points = convergence(&mut sys, method, state.y(), t_end, &r, hs)?;
     Ok(MethodConvergence { method, order: method.order(), slope: order(&points), points })
 }
+
+/// Errors below this (relative to 1 m, the scale of every preset) are round-off, not truncation.
+pub const ROUND_OFF: f64 = 1e-11;
+
+/// A method's convergence on a scene: the report of `softstep convergence --json` and Python's
+/// `softstep.convergence`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ConvergenceReport {
+    /// The scene's name.
+    pub scene: String,
+    /// The method.
+    pub integrator: Method,
+    /// Final time, s.
+    pub duration: f64,
+    /// The method's nominal order.
+    pub nominal_order: u32,
+    /// The fitted log–log slope.
+    pub measured_order: f64,
+    /// True when every error is within a few hundred ulps of the state's size: the motion is too
+    /// simple (free fall, rigid drift) for the method to make an error, and the slope means nothing.
+    pub at_round_off: bool,
+    /// The measurements.
+    pub points: Vec<ConvergencePoint>,
+}
+
+/// [`scene_convergence`] as its report (`scene` valid, at least two steps).
+pub fn convergence_report(
+    scene: &Scene,
+    method: Method,
+    duration: f64,
+    hs: &[f64],
+) -> Result<ConvergenceReport, SolveError> {
+    let m = scene_convergence(scene, method, duration, hs)?;
+    Ok(ConvergenceReport {
+        scene: scene.name.clone(),
+        integrator: method,
+        duration,
+        nominal_order: m.order,
+        measured_order: m.slope,
+        at_round_off: m.points.iter().all(|p| p.error < ROUND_OFF),
+        points: m.points,
+    })
+}

@@ -204,3 +204,43 @@ pub fn method_stability(method: Method) -> MethodStability {
         },
     }
 }
+
+/// One test problem's limit, as `softstep stability --json` reports it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Limit {
+    /// `real-axis`, `undamped` or `damped`.
+    pub problem: &'static str,
+    /// Largest stable h·|λ|; `None`: unbounded (stable up to [`STABILITY_CAP`]).
+    pub measured: Option<f64>,
+    /// Theory, where known.
+    pub theory: Option<f64>,
+}
+
+/// A method's stability limits on the three test problems: the report of
+/// `softstep stability --json` and Python's `softstep.stability`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StabilityReport {
+    /// The method.
+    pub integrator: Method,
+    /// Largest h·|λ| searched.
+    pub cap: f64,
+    /// ζ of the damped problem.
+    pub damping_ratio: f64,
+    /// Real axis, undamped, damped.
+    pub limits: Vec<Limit>,
+}
+
+/// The stability report of `method`.
+pub fn stability_report(method: Method) -> StabilityReport {
+    let s = method_stability(method);
+    StabilityReport {
+        integrator: method,
+        cap: STABILITY_CAP,
+        damping_ratio: DAMPING_RATIO,
+        limits: vec![
+            Limit { problem: "real-axis", measured: s.real_axis, theory: s.real_axis_theory },
+            Limit { problem: "undamped", measured: s.undamped, theory: s.undamped_theory },
+            Limit { problem: "damped", measured: s.damped, theory: s.damped_theory },
+        ],
+    }
+}

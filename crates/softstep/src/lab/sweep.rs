@@ -102,6 +102,8 @@ pub struct Sweep {
     pub duration: f64,
     /// What each cell does.
     pub mode: Mode,
+    /// Each scene as a JSON value, the overrides' starting point.
+    values: Vec<Value>,
 }
 
 /// One cell of the grid: which scene, which override values, method and step.
@@ -222,6 +224,7 @@ impl Sweep {
             .collect::<Result<Vec<_>, SceneError>>()?;
         let sweep = Sweep {
             origin: origin.to_string(),
+            values: scenes.iter().map(|s| serde_json::to_value(s).expect("a scene serialises")).collect(),
             scenes,
             axes,
             integrators: spec.integrators,
@@ -238,7 +241,7 @@ impl Sweep {
         for (s, scene) in sweep.scenes.iter().enumerate() {
             for (a, axis) in sweep.axes.iter().enumerate() {
                 for &v in &axis.values {
-                    sweep.overridden(scene, &[(a, v)]).map_err(|e| SceneError {
+                    sweep.overridden(s, &[(a, v)]).map_err(|e| SceneError {
                         path: format!(
                             "overrides.{} = {v} on scenes[{s}] ({}): {}",
                             axis.path, scene.name, e.path
@@ -290,13 +293,14 @@ impl Sweep {
         Cell { index, scene, overrides, integrator, dt }
     }
 
-    /// `scene` with the override values `set` (axis index, value) applied, validated by the
-    /// engine.
-    fn overridden(&self, scene: &Scene, set: &[(usize, f64)]) -> Result<Scene, SceneError> {
+    /// Scene `index` with the override values `set` (axis index, value) applied, validated by
+    /// the engine (the file format's parser, then the scene's checks).
+    fn overridden(&self, index: usize, set: &[(usize, f64)]) -> Result<Scene, SceneError> {
+        let scene = &self.scenes[index];
         if set.is_empty() {
             return Ok(scene.clone());
         }
-        let mut value = serde_json::to_value(scene).expect("a scene serialises");
+        let mut value = self.values[index].clone();
         let mut label = Vec::new();
         for &(a, v) in set {
             let path = &self.axes[a].path;
@@ -306,7 +310,12 @@ impl Sweep {
             label.push(format!("{path} = {v}"));
         }
         let origin = format!("{} ({} with {})", self.origin, scene.name, label.join(", "));
-        Scene::from_json(&value.to_string(), &origin)
+        let overridden: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            spec_error(&origin, if path == "." { String::new() } else { path }, e.into_inner().to_string())
+        })?;
+        overridden.validate(&origin)?;
+        Ok(overridden)
     }
 
     /// Runs one cell: its scene with its overrides, a run of [`Sweep::duration`] at its step with
@@ -314,9 +323,8 @@ impl Sweep {
     /// makes an invalid scene is an error naming them.
     pub fn row(&self, cell: &Cell) -> Result<Row, SceneError> {
         let started = Instant::now();
-        let base = &self.scenes[cell.scene];
         let set: Vec<(usize, f64)> = cell.overrides.iter().copied().enumerate().collect();
-        let scene = self.overridden(base, &set)?;
+        let scene = self.overridden(cell.scene, &set)?;
         let origin = format!("{} ({})", self.origin, scene.name);
         let mut world = scene.world(&origin)?;
         world.set_method(cell.integrator);
