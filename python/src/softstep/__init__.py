@@ -32,7 +32,7 @@ from ._softstep import (
     stability,
 )
 from . import figures
-from .sweep import Table, sweep
+from ._sweep import Table, sweep
 
 __version__ = _softstep.__version__
 
