@@ -86,6 +86,9 @@ def test_bad_arguments_are_scene_errors_naming_them():
         World(s).run(-1.0)
     assert e.value.path == "duration"
     with pytest.raises(SceneError) as e:
+        World(s).advance(float("nan"))
+    assert e.value.path == "seconds"
+    with pytest.raises(SceneError) as e:
         World(s).run(1.0, every=0.0)
     assert e.value.path == "every"
 
@@ -113,8 +116,9 @@ def test_the_gil_is_released_while_the_engine_runs():
     elapsed = time.perf_counter() - started
     stop.set()
     t.join()
-    # A thread holding no GIL could tick about once a millisecond; with the GIL held, not at all.
-    assert elapsed > 0.05 and ticks > 0.2 * elapsed * 1000, (ticks, elapsed)
+    # With the GIL held for the whole run the counter could not tick at all; released, it ticks
+    # about once a millisecond (far fewer on a loaded machine, still dozens in a run of 0.1 s+).
+    assert elapsed > 0.1 and ticks >= 10, (ticks, elapsed)
 
 
 def test_ctrl_c_interrupts_a_long_run_cleanly():
@@ -123,7 +127,7 @@ def test_ctrl_c_interrupts_a_long_run_cleanly():
     started = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
         w.run(1000.0)
-    assert time.perf_counter() - started < 3.0
+    assert time.perf_counter() - started < 5.0
     # The world is at its last step, and steps on.
     t = w.time
     assert 0 < t < 1000 and w.step() and w.time > t

@@ -171,10 +171,12 @@ impl World {
         self.world.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
-    /// Runs `duration` seconds in steps of `dt` without the GIL, sampling into `samples`.
+    /// Runs `duration` seconds in steps of `dt` without the GIL, sampling into `samples`; a bad
+    /// `duration` is an error naming the argument `argument`.
     fn drive(
         &mut self,
         py: Python<'_>,
+        argument: &str,
         duration: f64,
         progress: Option<&Py<PyAny>>,
         mut samples: Option<&mut Samples>,
@@ -204,7 +206,7 @@ impl World {
         if let Some(Stop::Failed { error: softstep::ode::SolveError::Control(c), .. }) = &stop {
             // A bad duration is the caller's argument, not a failed integrator.
             if c.field == "duration" {
-                return Err(argument_error("duration", c.problem.clone()));
+                return Err(argument_error(argument, c.problem.clone()));
             }
         }
         Ok((stop, wall))
@@ -325,7 +327,7 @@ impl World {
     /// Steps `seconds` of simulated time in steps of `dt` (the last one shortened). True while
     /// the world can go on. Ctrl-C interrupts it between steps (KeyboardInterrupt).
     fn advance(&mut self, py: Python<'_>, seconds: f64) -> PyResult<bool> {
-        let (stop, _) = self.drive(py, seconds, None, None)?;
+        let (stop, _) = self.drive(py, "seconds", seconds, None, None)?;
         Ok(stop.is_none())
     }
 
@@ -353,7 +355,7 @@ impl World {
             samples.sample(world);
             hull::volume(world.state().x())
         };
-        let (stop, wall) = self.drive(py, duration, progress.as_ref(), Some(&mut samples))?;
+        let (stop, wall) = self.drive(py, "duration", duration, progress.as_ref(), Some(&mut samples))?;
         let report = self.report(duration, initial_hull, stop.as_ref(), wall);
         let json = serde_json::to_string(&report).expect("the report serialises");
         let t = samples.times.len();
