@@ -1,5 +1,5 @@
 """Parameter sweeps: a grid over scenes, scene overrides, integrators and steps, one table row a
-cell (the spec format ``softstep-sweep/1`` of ``softstep sweep``; see ``docs/sweeps.md``).
+cell (the spec format ``softstep-sweep/1`` of ``softstep sweep``; see ``docs/python.md``).
 
 The engine's cell runner (``softstep::lab::sweep``) runs every cell; this module only hands out
 chunks of cell indices: to local threads (the engine's own thread pool, the GIL released), to
