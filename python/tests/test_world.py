@@ -91,6 +91,10 @@ def test_bad_arguments_are_scene_errors_naming_them():
     with pytest.raises(SceneError) as e:
         World(s).run(1.0, every=0.0)
     assert e.value.path == "every"
+    # A trajectory that could not fit in memory is refused before the run, not grown until it fails.
+    with pytest.raises(SceneError, match="sample less often") as e:
+        World(s).run(1e9)
+    assert e.value.path == "every"
 
 
 def _long_world():
@@ -123,10 +127,14 @@ def test_the_gil_is_released_while_the_engine_runs():
 
 def test_ctrl_c_interrupts_a_long_run_cleanly():
     w = _long_world()
-    threading.Timer(0.3, _thread.interrupt_main).start()
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
     started = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        w.run(1000.0)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            w.run(1000.0, every=1.0)
+    finally:
+        timer.cancel()
     assert time.perf_counter() - started < 5.0
     # The world is at its last step, and steps on.
     t = w.time

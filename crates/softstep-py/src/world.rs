@@ -20,6 +20,9 @@ use crate::{argument_error, hull, scene_error};
 const CHECK_EVERY: Duration = Duration::from_millis(100);
 /// Steps between looks at the clock.
 const CLOCK_EVERY: u64 = 64;
+/// Most numbers a run's trajectory may keep (positions, velocities, energies: 8 GiB… would be
+/// an accident, so a run asking for more is refused before it starts): 2²⁸ floats, 2 GiB.
+const MAX_SAMPLED: f64 = (1u64 << 28) as f64;
 
 /// A simulated world: the scene's model and state, an integrator and a step.
 #[pyclass(module = "softstep._softstep", subclass)]
@@ -348,6 +351,16 @@ impl World {
         if let Some(e) = every {
             softstep::ode::check_positive_seconds(e).map_err(|p| argument_error("every", p))?;
         }
+        let n = self.get_mut().model().len();
+        let count = (duration / every.unwrap_or(self.dt)).ceil() + 1.0;
+        if count * (6 * n + ENERGY_COLUMNS.len()) as f64 > MAX_SAMPLED {
+            let problem = format!(
+                "{duration} s sampled every {} s keeps {count:.3e} samples of {n} particles, over \
+                 {MAX_SAMPLED:e} numbers: sample less often (a larger `every`) or use advance()",
+                every.unwrap_or(self.dt)
+            );
+            return Err(argument_error("every", problem));
+        }
         let mut samples = Samples { every, ..Samples::default() };
         let initial_hull = {
             let world = self.get_mut();
@@ -359,7 +372,6 @@ impl World {
         let report = self.report(duration, initial_hull, stop.as_ref(), wall);
         let json = serde_json::to_string(&report).expect("the report serialises");
         let t = samples.times.len();
-        let n = self.get_mut().model().len();
         let shape = |data: Vec<f64>| PyArray1::from_vec(py, data).reshape([t, n, 3]).map(Bound::into_any);
         let energy = PyDict::new(py);
         for (name, col) in ENERGY_COLUMNS.iter().zip(samples.energy) {
