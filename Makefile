@@ -1,5 +1,5 @@
 # softstep: the two set-up commands are `make demo` and `make test`.
-.PHONY: demo test check test-rust test-web bench bench-web bench-lab presets-sweep bench-import fuzz scenes figures showcase setup
+.PHONY: demo test check test-rust test-web test-python bench bench-python bench-web bench-lab presets-sweep bench-import fuzz scenes figures showcase setup
 
 CARGO ?= cargo
 SOFTSTEP = target/release/softstep
@@ -22,8 +22,9 @@ showcase:
 print(f\"gona-blow, {r['integrator']:>8} at dt 0.01: \" + (f\"EXPLODES at t = {r['exploded_at']:.2f} s ({r['reason']})\" if r['exploded'] else f\"stable for 100 s, {r['force_evaluations']} force evaluations\"))"; \
 	done
 
-## test: install what the tests need, then formatting, lints, every Rust test and the browser tests
-test: setup check test-rust test-web
+## test: install what the tests need, then formatting, lints, every Rust test, the browser tests
+## and the Python package's tests
+test: setup check test-rust test-web test-python
 
 setup:
 	scripts/setup.sh
@@ -38,6 +39,10 @@ test-rust:
 test-web:
 	scripts/test-web.sh
 
+## test-python: build the wheel into target/py-venv (packages from PyPI) and run python/tests
+test-python:
+	scripts/test-python.sh
+
 ## bench: spring evaluations per second against the C reference (lattice-20, RK4), and the ratio
 bench:
 	scripts/bench.sh
@@ -45,6 +50,11 @@ bench:
 ## bench-web: jello-10 in headless Chromium against the native engine
 bench-web: setup
 	scripts/bench-web.sh
+
+## bench-python: 10,000 box-good runs through softstep.sweep against softstep sweep, and Dask 2 workers against 1
+bench-python:
+	$(CARGO) build -q --release -p softstep-cli
+	SOFTSTEP_CLI=$(SOFTSTEP) $$(scripts/build-python.sh) scripts/bench-python.py
 
 ## bench-lab: dormand-prince against SciPy's RK45 on the Brusselator; radau5 against SciPy's Radau
 ## on Robertson, Van der Pol (mu = 1e6), HIRES and the Brusselator line (SciPy in target/bench-venv)

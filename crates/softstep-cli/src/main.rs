@@ -50,6 +50,8 @@ enum Command {
     Convergence(commands::convergence::Args),
     /// Measure an integrator's stability limits on linear test problems.
     Stability(commands::stability::Args),
+    /// Run a grid of runs or diagnoses (scenes × overrides × integrators × steps) into a CSV table.
+    Sweep(commands::sweep::Args),
 }
 
 /// The integrators, from the engine's one table of their facts (for `--help`), and the exit
@@ -85,6 +87,7 @@ fn main() -> ExitCode {
         Command::Figures(args) => commands::figures::main(args),
         Command::Convergence(args) => commands::convergence::main(args),
         Command::Stability(args) => commands::stability::main(args),
+        Command::Sweep(args) => commands::sweep::main(args),
     };
     // What is still buffered for standard output must reach it, or the command failed.
     match result.and_then(|code| output::flush_stdout().map(|()| code)) {

@@ -11,7 +11,8 @@
 //! - [`stability`]: the largest stable step on a linear test problem, by bisection;
 //! - [`predict`]: the largest stable step of every method on a scene, before running it, from the
 //!   scene's stiffest mode;
-//! - [`work_precision`]: error against right-hand-side evaluations.
+//! - [`work_precision`]: error against right-hand-side evaluations;
+//! - [`sweep`]: a grid of runs or diagnoses over scenes, overrides, integrators and steps.
 
 pub mod convergence;
 pub mod detest;
@@ -20,6 +21,7 @@ pub mod predict;
 pub mod problems;
 pub mod stability;
 pub mod stiff;
+pub mod sweep;
 pub mod work_precision;
 
 pub use convergence::{convergence, fit_slope, ConvergencePoint};
