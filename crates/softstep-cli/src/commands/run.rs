@@ -325,7 +325,7 @@ fn summary(r: &Report) -> String {
         r.accepted_steps, r.rejected_steps, r.smallest_step_taken, r.largest_step_taken, r.solver_iterations
     );
     if r.jacobians > 0 {
-        println!("{} Jacobians, {} LU factorisations", r.jacobians, r.factorizations);
+        let _ = writeln!(s, "{} Jacobians, {} LU factorisations", r.jacobians, r.factorizations);
     }
     let why = r.reason.as_deref().unwrap_or("");
     let _ = match (r.exploded_at, r.failed_at) {
