@@ -27,7 +27,9 @@
 use glam::DVec3;
 use serde::Serialize;
 
-use super::stability::{amplification_limit, amplification_radius, stability_limit, StabilityProblem};
+use super::stability::{
+    amplification_limit, amplification_radius, spectral_radius, stability_limit, StabilityProblem,
+};
 use crate::forces::{jacobian, ExternalForces};
 use crate::integrate::{JacobianMode, Method};
 use crate::model::{Environment, Model, Spring};
@@ -156,20 +158,7 @@ fn position_based_radius(method: Method, mode: StiffestMode, control: &StepContr
         [(p.x()[1].x - 1.0) / scale, p.v()[1].x / (scale * mode.omega)]
     };
     let (c0, c1) = (column(1.0, 0.0), column(0.0, 1.0));
-    spectral_radius([[c0[0], c1[0]], [c0[1], c1[1]]])
-}
-
-/// The spectral radius of a 2×2 matrix (rows).
-fn spectral_radius(m: [[f64; 2]; 2]) -> f64 {
-    let tr = m[0][0] + m[1][1];
-    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    let disc = tr * tr / 4.0 - det;
-    if disc >= 0.0 {
-        let s = disc.sqrt();
-        (tr / 2.0 + s).abs().max((tr / 2.0 - s).abs())
-    } else {
-        det.abs().sqrt()
-    }
+    spectral_radius([c0, c1])
 }
 
 /// λ_max of the symmetric operator `apply` on the free particles (`w` ≠ 0) by Lanczos with full

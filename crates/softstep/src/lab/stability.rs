@@ -124,7 +124,11 @@ pub fn amplification_radius(method: Method, problem: StabilityProblem, h: f64) -
         }
         *col = y;
     }
-    // Eigenvalues of [[a, b], [c, d]] with columns cols[0] = (a, c), cols[1] = (b, d).
+    spectral_radius(cols)
+}
+
+/// The spectral radius of the 2×2 matrix with columns `cols[0] = (a, c)`, `cols[1] = (b, d)`.
+pub fn spectral_radius(cols: [[f64; 2]; 2]) -> f64 {
     let (a, c) = (cols[0][0], cols[0][1]);
     let (b, d) = (cols[1][0], cols[1][1]);
     let tr = a + d;
