@@ -189,27 +189,17 @@ test('lesson: an exception in a frame is shown, the loop goes on, and Reset reco
 
 test('lesson: after every kind of edit, switching scenes gives the new scene its own settings', async () => {
   // Each edit the controls make, then another preset: it must run exactly as it does fresh.
-  const settings = (page) =>
-    page.evaluate(() => {
-      const s = window.softstep.app.sim;
-      const n = s.particleCount();
-      const masses = Array.from({ length: n }, (_, i) => s.mass(i));
-      return {
-        method: s.method(), maxStep: s.maxStep(), timeScale: s.timeScale(), fixedStep: s.fixedStep(), stepsPerFrame: s.stepsPerFrame(),
-        rtol: s.rtol(), atol: s.atol(), gravity: Array.from(s.gravity()), drag: s.drag(), restitution: s.restitution(), friction: s.friction(),
-        ks: s.springStiffness(), kd: s.springDamping(), springs: s.springCount(), masses, pinned: Array.from(s.pinnedMask()),
-      };
-    });
-  const fresh = (page, name) =>
+  // Every setting an edit can touch, of the running sim or (with a name) of that preset fresh.
+  const settings = (page, name = null) =>
     page.evaluate((name) => {
-      const s = window.softstep.engine.Sim.fromPreset(name);
+      const s = name ? window.softstep.engine.Sim.fromPreset(name) : window.softstep.app.sim;
       const n = s.particleCount();
       const o = {
         method: s.method(), maxStep: s.maxStep(), timeScale: s.timeScale(), fixedStep: s.fixedStep(), stepsPerFrame: s.stepsPerFrame(),
         rtol: s.rtol(), atol: s.atol(), gravity: Array.from(s.gravity()), drag: s.drag(), restitution: s.restitution(), friction: s.friction(),
         ks: s.springStiffness(), kd: s.springDamping(), springs: s.springCount(), masses: Array.from({ length: n }, (_, i) => s.mass(i)), pinned: Array.from(s.pinnedMask()),
       };
-      s.free();
+      if (name) s.free();
       return o;
     }, name);
   const select = async (page) => {
@@ -236,7 +226,7 @@ test('lesson: after every kind of edit, switching scenes gives the new scene its
     ['spring added', async (p) => { await p.evaluate(() => window.softstep.app.sim.connect(0, 6)); }],
   ];
   const page = await open(context, server.url, 'preset=box-good');
-  const want = await fresh(page, 'diamond');
+  const want = await settings(page, 'diamond');
   const failures = [];
   for (const [name, edit] of edits) {
     await page.selectOption('#preset', 'box-good');
