@@ -779,11 +779,11 @@ impl World {
         Ok((taken, contacts > 0))
     }
 
-    /// True when the integrator meets the walls inside its own substeps (the position-based
-    /// solvers, as game engines do): then the world neither cuts its step at a predicted contact
-    /// nor searches for the time of contact, and projects nothing after the step.
+    /// True when the integrator meets the walls inside its own step ([`Method::walls_inside`]:
+    /// the position-based solvers, as game engines do): then the world neither cuts its step at
+    /// a predicted contact nor searches for the time of contact, and projects nothing after it.
     fn walls_in_substeps(&self) -> bool {
-        self.method.substeps_inside()
+        self.method.walls_inside()
     }
 
     fn record_step(&mut self, h: f64) {

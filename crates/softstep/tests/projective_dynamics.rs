@@ -4,7 +4,8 @@
 //! iteration lowers implicit Euler's objective, so on an undamped scene the energy never grows;
 //! and its one constant matrix is factorised once and again only when what it depends on — the
 //! springs, the masses, the pins, the step — changes (counted in the run's `factorizations`);
-//! only a refactorisation allocates.
+//! only a refactorisation allocates. It meets the walls inside its step, so bounces on the
+//! floor change neither the step nor the matrix.
 
 mod common;
 
@@ -128,6 +129,22 @@ fn a_model_edit_or_a_new_step_refactorises_and_nothing_else_does() {
         m.set_spring(0, softstep::model::Spring { rest_length: 1.1 * s.rest_length, ..s }).unwrap()
     });
     assert_eq!(run(&mut w, h / 2.0), 6, "rest lengths are in the local step, not the matrix");
+}
+
+#[test]
+fn bouncing_on_the_floor_never_refactorises() {
+    // jello-5 dropped 0.5 m onto the floor: it lands, bounces and comes to rest.
+    let scene = common::scene("jello-5");
+    let mut w = projective(&scene, 10);
+    let floor = -scene.environment.world_box.expect("jello has walls")[1] / 2.0;
+    w.run(3.0, 1.0 / 60.0, go_on).expect("no verdict");
+    let stats = w.stats();
+    println!("jello-5, 3 s at 1/60 s: {} contacts, {} factorisations", stats.contacts, stats.factorizations);
+    assert!(stats.contacts > 0, "it reached the floor");
+    assert_eq!(stats.factorizations, 1, "the step is never cut at a contact");
+    let lowest = w.state().x().iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+    assert!(lowest >= floor - 1e-9, "nothing below the floor: {lowest} < {floor}");
+    assert!(w.audit().current.kinetic < 1.0, "at rest: {} J", w.audit().current.kinetic);
 }
 
 #[test]

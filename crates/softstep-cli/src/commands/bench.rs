@@ -33,6 +33,15 @@ pub struct Args {
     /// Spring loop: the fastest this CPU supports (auto), or the one named. All give the same bits.
     #[arg(long, value_enum, default_value_t = KernelChoice::Auto)]
     pub kernel: KernelChoice,
+    /// Substeps per step of the position-based solvers (xpbd, pbd, soft-step). Default 10.
+    #[arg(long)]
+    pub substeps: Option<u32>,
+    /// Constraint sweeps per substep of the position-based solvers. Default 1.
+    #[arg(long)]
+    pub iterations: Option<u32>,
+    /// Local–global iterations per step of projective-dynamics. Default 10.
+    #[arg(long, value_name = "N")]
+    pub projective_iterations: Option<u32>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -63,6 +72,12 @@ pub struct Bench {
     pub seconds: f64,
     pub force_evaluations: u64,
     pub spring_evals_per_second: f64,
+    /// The position-based solvers' spring projections per second (springs × substeps ×
+    /// sweeps × steps / seconds): their counterpart of `spring_evals_per_second`, the same
+    /// memory traffic per spring. `null` for the other methods.
+    pub projections_per_second: Option<f64>,
+    /// Wall time per step, ms.
+    pub ms_per_step: f64,
     /// Σ of final coordinates and Σ of their squares: compare with ref_rk4's checksum and sumsq.
     pub checksum: f64,
     pub sumsq: f64,
@@ -112,8 +127,15 @@ pub fn main(args: Args) -> CliResult {
     let name = loaded.scene.name.clone();
     drop(loaded); // the scene's copy of every particle and spring is not needed to run
     world.set_method(args.integrator);
-    let control = softstep::ode::StepControl { max_steps: args.max_steps, ..*world.step_control() };
-    world.set_step_control(control).map_err(|e| CliError::Input(format!("--{}: {}", e.field, e.problem)))?;
+    let mut control = softstep::ode::StepControl { max_steps: args.max_steps, ..*world.step_control() };
+    control.substeps = args.substeps.unwrap_or(control.substeps);
+    control.constraint_iterations = args.iterations.unwrap_or(control.constraint_iterations);
+    control.projective_iterations = args.projective_iterations.unwrap_or(control.projective_iterations);
+    world.set_step_control(control).map_err(|e| {
+        let flag =
+            if e.field == "constraint_iterations" { "iterations".into() } else { e.field.replace('_', "-") };
+        CliError::Input(format!("--{flag}: {}", e.problem))
+    })?;
     world
         .set_threads(args.threads)
         .map_err(|e| CliError::Input(format!("--threads {}: {e}", args.threads)))?;
@@ -143,6 +165,11 @@ pub fn main(args: Args) -> CliResult {
         seconds,
         force_evaluations: evals,
         spring_evals_per_second: springs as f64 * evals as f64 / seconds,
+        projections_per_second: args.integrator.substeps_inside().then(|| {
+            let sweeps = control.substeps.max(1) as f64 * control.constraint_iterations.max(1) as f64;
+            springs as f64 * sweeps * world.stats().steps as f64 / seconds
+        }),
+        ms_per_step: 1e3 * seconds / world.stats().steps.max(1) as f64,
         checksum: x.iter().map(|p| p.x + p.y + p.z).sum(),
         sumsq: x.iter().map(|p| p.length_squared()).sum(),
         peak_rss_bytes: whole_peak,
@@ -154,8 +181,10 @@ pub fn main(args: Args) -> CliResult {
         crate::outln!("{}", serde_json::to_string_pretty(&b).expect("bench serialises"))?;
     } else {
         crate::outln!(
-            "{} {} : {} particles, {} springs, {} steps in {:.4} s: {:.3e} spring evaluations/s, {} kernel (checksum {:.9}, sumsq {:.9})",
-            crate::output::printable(&b.scene), b.integrator, b.particles, b.springs, b.steps, b.seconds, b.spring_evals_per_second, b.kernel, b.checksum, b.sumsq
+            "{} {} : {} particles, {} springs, {} steps in {:.4} s ({:.3} ms/step): {:.3e} spring evaluations/s{}, {} kernel (checksum {:.9}, sumsq {:.9})",
+            crate::output::printable(&b.scene), b.integrator, b.particles, b.springs, b.steps, b.seconds, b.ms_per_step, b.spring_evals_per_second,
+            b.projections_per_second.map(|p| format!(", {p:.3e} spring projections/s")).unwrap_or_default(),
+            b.kernel, b.checksum, b.sumsq
         )?;
     }
     if let Some(e) = stopped {

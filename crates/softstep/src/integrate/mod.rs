@@ -297,6 +297,15 @@ impl Method {
     pub fn substeps_inside(self) -> bool {
         matches!(self, Method::Xpbd | Method::Pbd | Method::SoftStep)
     }
+
+    /// True for the solvers that meet the walls inside their own step, as game engines do: the
+    /// substepping ones ([`Method::substeps_inside`]) once a substep, and projective dynamics
+    /// once a step, after its iterations. The world then neither cuts their step at a predicted
+    /// contact nor searches for the time of contact — a cut step would change `h`, and with it
+    /// projective dynamics' factorised matrix.
+    pub fn walls_inside(self) -> bool {
+        self.substeps_inside() || self == Method::ProjectiveDynamics
+    }
 }
 
 impl fmt::Display for Method {

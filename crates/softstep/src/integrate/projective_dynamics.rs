@@ -9,7 +9,7 @@
 //!    incidence vector) and `J d = Σ ks Aᵢ dᵢ`. The matrix is the same for x, y and z and does
 //!    not depend on the state: it is factorised once by a sparse Cholesky (faer's simplicial
 //!    `LLᵀ` with an AMD ordering), and each iteration is one triangular solve pair with three
-//!    right-hand sides.
+//!    right-hand sides, done together as four-lane rows ([`Lower`]).
 //!
 //! Each iteration lowers the implicit-Euler objective (both steps minimise it over their own
 //! variables), so the iteration converges to backward Euler's solution:
@@ -31,6 +31,10 @@
 //! - **Pinned particles** (inverse mass 0) are eliminated: they move on with their velocity
 //!   (`x₁ = x₀ + h v₀`, the same as under every method), and their springs' coupling goes to the
 //!   right-hand side.
+//! - **Walls** are met after the iterations, once a step, as the substepping solvers meet them
+//!   once a substep ([`DistanceConstraints::contacts`]: projection, restitution threshold,
+//!   push-out cap, friction): the world does not cut the step at a contact, which would change
+//!   `h` and so force a refactorisation at every bounce.
 //! - Order 1 (backward Euler's, once the iterations converge). Stability: unconditionally stable
 //!   for the springs at any iteration count (every iteration lowers a bounded-below objective);
 //!   like implicit Euler it damps, ∝ hω.
@@ -43,7 +47,7 @@
 //!   over springs and particles). Only a refactorisation allocates; it is counted in
 //!   [`crate::ode::StepReport::factorizations`].
 //!
-//! The simplicial factorisation and its solves are scalar IEEE operations in a fixed order, so a
+//! The simplicial factorisation and the solves are IEEE operations (lane by lane) in a fixed order, so a
 //! step gives the same bits natively and in wasm (faer's supernodal path would use the CPU's
 //! fused multiply–add).
 
@@ -52,14 +56,13 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
+use faer::sparse::linalg::cholesky::simplicial::SymbolicSimplicialCholesky;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
-    SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut, Par, Side};
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::{Par, Side};
 use glam::DVec3;
 
 use super::{
@@ -90,15 +93,100 @@ struct Factor {
     index: Vec<usize>,
     /// Each particle's mass, kg (0 for pinned ones).
     mass: Vec<f64>,
-    symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
+    /// The Cholesky factor `L`, laid out for the solves.
+    lower: Lower,
     /// Right-hand sides, then solutions: one row of (x, y, z) per row of the factor.
-    rhs: Vec<f64>,
+    rhs: Vec<Row>,
+}
+
+/// The Cholesky factor `L` (lower triangular, by columns) as the solves stream it: each column's
+/// entries below the diagonal (32-bit rows beside their values) and the reciprocal of its
+/// diagonal. faer factorises; the solves are written here because each iteration's two
+/// triangular solves are most of a step, and with the three coordinates of a row padded to four
+/// lanes ([`Row`]) each entry is one vector operation instead of three scalar ones. They do
+/// faer's operations in faer's order (the reciprocal of the diagonal multiplied, the backward
+/// sums from a column's last entry), so the bits are faer's.
+struct Lower {
+    /// Column j's entries are `rows[start[j]..start[j + 1]]`.
+    start: Vec<u32>,
+    rows: Vec<u32>,
+    values: Vec<f64>,
+    /// `1 / L[j][j]`.
+    inv_diag: Vec<f64>,
+}
+
+/// One row of the three right-hand sides (x, y, z) and a pad lane, kept 0.
+type Row = [f64; 4];
+
+impl Lower {
+    /// Copies faer's simplicial factor; `None` if it has more entries than 32-bit rows index.
+    fn new(symbolic: &SymbolicSimplicialCholesky<usize>, values: &[f64]) -> Option<Lower> {
+        let l = SparseColMatRef::<usize, f64>::new(symbolic.factor(), values);
+        let n = l.ncols();
+        let entries = l.compute_nnz().checked_sub(n)?;
+        u32::try_from(entries).ok()?;
+        let mut lower = Lower {
+            start: Vec::with_capacity(n + 1),
+            rows: Vec::with_capacity(entries),
+            values: Vec::with_capacity(entries),
+            inv_diag: Vec::with_capacity(n),
+        };
+        for j in 0..n {
+            lower.start.push(lower.rows.len() as u32);
+            let mut column = l.row_idx_of_col(j).zip(l.val_of_col(j));
+            // faer keeps the diagonal first in each column.
+            let (i, &d) = column.next()?;
+            debug_assert_eq!(i, j);
+            lower.inv_diag.push(d.recip());
+            for (i, &v) in column {
+                lower.rows.push(i as u32);
+                lower.values.push(v);
+            }
+        }
+        lower.start.push(lower.rows.len() as u32);
+        Some(lower)
+    }
+
+    /// Solves `L Lᵀ x = b` for the rows `x` (one per row of the factor), in place.
+    fn solve(&self, x: &mut [Row]) {
+        let n = self.inv_diag.len();
+        assert_eq!(x.len(), n);
+        let column = |j: usize| {
+            let range = self.start[j] as usize..self.start[j + 1] as usize;
+            self.rows[range.clone()].iter().zip(&self.values[range])
+        };
+        // L y = b, by columns: y_j is final once the columns before it are subtracted.
+        for j in 0..n {
+            let d = self.inv_diag[j];
+            let y = x[j].map(|b| b * d);
+            x[j] = y;
+            for (&i, &l) in column(j) {
+                let xi = &mut x[i as usize];
+                for k in 0..4 {
+                    xi[k] -= l * y[k];
+                }
+            }
+        }
+        // Lᵀ x = y, by columns from the last: x_j = (y_j − Σᵢ L_ij x_i) / L_jj.
+        for j in (0..n).rev() {
+            let mut sum = [0.0; 4];
+            for (&i, &l) in column(j).rev() {
+                let xi = &x[i as usize];
+                for k in 0..4 {
+                    sum[k] += l * xi[k];
+                }
+            }
+            let d = self.inv_diag[j];
+            for k in 0..4 {
+                x[j][k] = (x[j][k] - sum[k]) * d;
+            }
+        }
+    }
 }
 
 impl std::fmt::Debug for Factor {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Factor").field("h", &self.h).field("rows", &(self.rhs.len() / 3)).finish()
+        f.debug_struct("Factor").field("h", &self.h).field("rows", &self.rhs.len()).finish()
     }
 }
 
@@ -169,10 +257,11 @@ impl Factor {
                 Default::default(),
             )
             .ok()?;
-        if !matches!(symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_)) {
+        let SymbolicCholeskyRaw::Simplicial(simplicial) = symbolic.raw() else {
             return None;
-        }
-        // Row r of the matrix is row inv[r] of the factor (faer's solve reads rhs[fwd[i]] into i).
+        };
+        let lower = Lower::new(simplicial, &values)?;
+        // Row r of the matrix is row inv[r] of the factor, where the solves read it.
         if let Some(perm) = symbolic.perm() {
             let inv = perm.arrays().1;
             for row in index.iter_mut().filter(|r| **r != PINNED) {
@@ -181,32 +270,13 @@ impl Factor {
         }
         let springs = sys.springs().iter().map(|s| (s.a, s.b, s.stiffness, s.damping)).collect();
         let mass = w.iter().map(|&wi| if wi > 0.0 { 1.0 / wi } else { 0.0 }).collect();
-        Some(Factor {
-            h,
-            inv_mass: w.to_vec(),
-            springs,
-            index,
-            mass,
-            symbolic,
-            values,
-            rhs: vec![0.0; 3 * rows],
-        })
+        Some(Factor { h, inv_mass: w.to_vec(), springs, index, mass, lower, rhs: vec![[0.0; 4]; rows] })
     }
 
     /// Solves the global system for the right-hand sides in `rhs`, in place (already in the
-    /// factor's order: a plain forward and backward substitution, which allocate nothing).
+    /// factor's order: a forward and a backward substitution, which allocate nothing).
     fn solve(&mut self) {
-        let SymbolicCholeskyRaw::Simplicial(symbolic) = self.symbolic.raw() else {
-            unreachable!("factorised simplicially")
-        };
-        let rows = self.rhs.len() / 3;
-        let rhs = MatMut::from_row_major_slice_mut(&mut self.rhs, rows, 3);
-        SimplicialLltRef::new(symbolic, &self.values).solve_in_place_with_conj(
-            Conj::No,
-            rhs,
-            Par::Seq,
-            MemStack::new(&mut []),
-        );
+        self.lower.solve(&mut self.rhs);
     }
 }
 
@@ -234,7 +304,7 @@ impl ProjectiveDynamics {
     /// The rows of the factorised matrix (free particles) and the stored entries of its
     /// Cholesky factor, when factorised.
     pub fn factor_size(&self) -> Option<(usize, usize)> {
-        self.factor.as_ref().map(|f| (f.rhs.len() / 3, f.values.len()))
+        self.factor.as_ref().map(|f| (f.rhs.len(), f.lower.values.len() + f.lower.inv_diag.len()))
     }
 }
 
@@ -272,7 +342,7 @@ impl Integrator for ProjectiveDynamics {
                 if row != PINNED {
                     let m = factor.mass[p];
                     for k in 0..3 {
-                        factor.rhs[3 * row + k] = inertia[3 * p + k] + m * a[3 * p + k];
+                        factor.rhs[row][k] = inertia[3 * p + k] + m * a[3 * p + k];
                     }
                 }
             }
@@ -300,26 +370,31 @@ impl Integrator for ProjectiveDynamics {
                 if ra != PINNED {
                     let f = if rb == PINNED { push + c * xb } else { push };
                     for k in 0..3 {
-                        factor.rhs[3 * ra + k] += f[k];
+                        factor.rhs[ra][k] += f[k];
                     }
                 }
                 if rb != PINNED {
                     let f = if ra == PINNED { c * xa - push } else { -push };
                     for k in 0..3 {
-                        factor.rhs[3 * rb + k] += f[k];
+                        factor.rhs[rb][k] += f[k];
                     }
                 }
             }
             factor.solve();
             for (p, &row) in factor.index.iter().enumerate() {
                 if row != PINNED {
-                    x[3 * p..3 * p + 3].copy_from_slice(&factor.rhs[3 * row..3 * row + 3]);
+                    x[3 * p..3 * p + 3].copy_from_slice(&factor.rhs[row][..3]);
                 }
             }
         }
         for i in 0..half {
             v0[i] = (x[i] - x0[i]) * inv_h;
         }
+        // The walls, once a step, as the substepping solvers meet them once a substep: the
+        // step's own velocity carried the points in (`a` is free again: its copy is the one
+        // `contacts` reads).
+        a.copy_from_slice(v0);
+        sys.contacts(x, v0, x0, a, h, control);
         Ok(StepReport {
             solver_iterations: control.projective_iterations.max(1),
             factorizations: refactored as u32,
