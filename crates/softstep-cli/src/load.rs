@@ -58,3 +58,19 @@ pub fn scene(arg: &str) -> Result<Loaded, CliError> {
         None => Err(CliError::Input(presets::unknown_preset_message(arg))),
     }
 }
+
+/// The world of a SCENE argument, resolved as [`scene`] does; a preset is built straight into its
+/// world ([`presets::world`]: `lattice-N` never holds a scene's copy of its springs, which at
+/// lattice-40 would be most of the process's memory). Returns the world and the scene's name.
+pub fn world(arg: &str) -> Result<(softstep::World, String), CliError> {
+    let name = arg.strip_prefix("preset:").unwrap_or(arg);
+    let file = name.len() == arg.len() && std::fs::symlink_metadata(Path::new(arg)).is_ok();
+    if !file {
+        if let Some(world) = presets::world(name) {
+            return Ok((world?, name.to_string()));
+        }
+    }
+    let loaded = scene(arg)?;
+    let world = loaded.scene.world(&loaded.origin)?;
+    Ok((world, loaded.scene.name))
+}

@@ -229,7 +229,7 @@ mod tests {
         sim.connect(0, 7).unwrap();
         assert_eq!(sim.spring_count(), before + 1);
         assert_ne!(sim.topology_version(), version);
-        let s = *sim.world().model().springs().last().unwrap();
+        let s = sim.world().model().springs().last().unwrap();
         assert!((s.rest_length - (16.0f64 + 4.0 + 4.0).sqrt()).abs() < 1e-12);
         assert!(sim.connect(0, 99).unwrap_err().contains("particle 99 does not exist"));
         let again = sim.connect(7, 0).unwrap_err();

@@ -115,8 +115,8 @@ impl Sim {
         };
         let springs = self.world.model().springs();
         (0..springs.len())
-            .filter(|&k| strain(&springs[k]).is_finite())
-            .max_by(|&a, &b| strain(&springs[a]).total_cmp(&strain(&springs[b])))
+            .filter(|&k| strain(&springs.get(k)).is_finite())
+            .max_by(|&a, &b| strain(&springs.get(a)).total_cmp(&strain(&springs.get(b))))
             .map_or(-1, |k| k as i32)
     }
 

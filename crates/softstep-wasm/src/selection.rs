@@ -162,7 +162,7 @@ mod tests {
         assert_eq!(sim.selection(), vec![0, 7]);
         sim.connect_selected().unwrap();
         assert_eq!(sim.spring_count(), before + 1);
-        let s = *sim.world().model().springs().last().unwrap();
+        let s = sim.world().model().springs().last().unwrap();
         assert_eq!((s.a, s.b), (0, 7));
     }
 

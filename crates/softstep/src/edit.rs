@@ -114,7 +114,7 @@ impl Edit {
 /// Every spring's stiffness and/or damping (each spring keeps the constant not given).
 fn set_all(m: &mut crate::Model, ks: Option<f64>, kd: Option<f64>) -> Result<(), ModelError> {
     for s in 0..m.springs().len() {
-        let old = m.springs()[s];
+        let old = m.springs().get(s);
         let spring = crate::Spring {
             stiffness: ks.unwrap_or(old.stiffness),
             damping: kd.unwrap_or(old.damping),

@@ -123,7 +123,7 @@ pub mod world;
 pub use energy::{AuditSettings, EnergyAudit, EnergyTerms, Explosion, ExplosionReason};
 pub use forces::{ExternalForces, MouseSpring};
 pub use integrate::Method;
-pub use model::{Environment, Model, ModelError, Spring};
+pub use model::{Environment, Model, ModelError, Spring, Springs, SpringsIter};
 pub use scene::{Scene, SceneError};
 pub use state::State;
 pub use world::{Settings, World};

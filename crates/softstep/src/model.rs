@@ -27,6 +27,166 @@ pub struct Spring {
     pub damping: f64,
 }
 
+/// A spring as the model stores it and the force kernel streams it, 12 bytes: its ends and the
+/// index of its constants in the model's [`Material`] table. The constants of a lattice or a
+/// preset take a handful of rows, so a spring streams 12 bytes instead of 32; springs that share
+/// nothing (an import's rest lengths) cost a 24-byte row each, 36 bytes in all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C)]
+pub(crate) struct PackedSpring {
+    /// Index of the first particle.
+    pub a: u32,
+    /// Index of the second particle (never equal to `a`).
+    pub b: u32,
+    /// Row of its constants in the model's material table (always in range).
+    pub material: u32,
+}
+
+/// A spring's constants, a row of the model's material table shared by every spring with the
+/// same bits (rest length, stiffness, damping: see [`Spring`] for units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub(crate) struct Material {
+    /// Rest length L, m.
+    pub rest_length: f64,
+    /// Stiffness ks, N/m.
+    pub stiffness: f64,
+    /// Damping kd, N·s/m.
+    pub damping: f64,
+}
+
+impl Material {
+    fn of(s: &Spring) -> Material {
+        Material { rest_length: s.rest_length, stiffness: s.stiffness, damping: s.damping }
+    }
+
+    /// Its bits (the table deduplicates by bits: −0 and 0 stay apart, as a scene file wrote them).
+    fn bits(&self) -> [u64; 3] {
+        [self.rest_length.to_bits(), self.stiffness.to_bits(), self.damping.to_bits()]
+    }
+
+    fn spring(&self, a: u32, b: u32) -> Spring {
+        Spring { a, b, rest_length: self.rest_length, stiffness: self.stiffness, damping: self.damping }
+    }
+}
+
+/// The model's springs as [`Spring`] values, in the model's order: what scenes, edits and the
+/// integrators read ([`Model::springs`]). The model stores them compactly ([`PackedSpring`] and
+/// a table of constants), so a spring is made on the fly when asked for.
+#[derive(Clone, Copy, Debug)]
+pub struct Springs<'a> {
+    packed: &'a [PackedSpring],
+    materials: &'a [Material],
+}
+
+impl<'a> Springs<'a> {
+    /// Number of springs.
+    pub fn len(&self) -> usize {
+        self.packed.len()
+    }
+
+    /// True when there are no springs.
+    pub fn is_empty(&self) -> bool {
+        self.packed.is_empty()
+    }
+
+    /// Spring `s`. Panics when `s ≥ len()`, like slice indexing.
+    #[inline]
+    pub fn get(&self, s: usize) -> Spring {
+        self.unpack(&self.packed[s])
+    }
+
+    /// The first spring, if any.
+    pub fn first(&self) -> Option<Spring> {
+        self.packed.first().map(|p| self.unpack(p))
+    }
+
+    /// The last spring, if any.
+    pub fn last(&self) -> Option<Spring> {
+        self.packed.last().map(|p| self.unpack(p))
+    }
+
+    /// Every spring in order.
+    pub fn iter(&self) -> SpringsIter<'a> {
+        SpringsIter { packed: self.packed.iter(), materials: self.materials }
+    }
+
+    /// Every spring, copied out.
+    pub fn to_vec(&self) -> Vec<Spring> {
+        self.iter().collect()
+    }
+
+    /// The stored form the kernel streams.
+    pub(crate) fn packed(&self) -> &'a [PackedSpring] {
+        self.packed
+    }
+
+    /// The table of constants the packed springs index.
+    pub(crate) fn materials(&self) -> &'a [Material] {
+        self.materials
+    }
+
+    #[inline]
+    fn unpack(&self, p: &PackedSpring) -> Spring {
+        self.materials[p.material as usize].spring(p.a, p.b)
+    }
+}
+
+impl<'a> IntoIterator for Springs<'a> {
+    type Item = Spring;
+    type IntoIter = SpringsIter<'a>;
+
+    fn into_iter(self) -> SpringsIter<'a> {
+        self.iter()
+    }
+}
+
+/// The springs of a [`Springs`] view, one [`Spring`] value at a time, in order.
+#[derive(Clone, Debug)]
+pub struct SpringsIter<'a> {
+    packed: std::slice::Iter<'a, PackedSpring>,
+    materials: &'a [Material],
+}
+
+impl Iterator for SpringsIter<'_> {
+    type Item = Spring;
+
+    #[inline]
+    fn next(&mut self) -> Option<Spring> {
+        self.packed.next().map(|p| self.materials[p.material as usize].spring(p.a, p.b))
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        self.packed.size_hint()
+    }
+
+    fn nth(&mut self, n: usize) -> Option<Spring> {
+        self.packed.nth(n).map(|p| self.materials[p.material as usize].spring(p.a, p.b))
+    }
+}
+
+impl DoubleEndedIterator for SpringsIter<'_> {
+    fn next_back(&mut self) -> Option<Spring> {
+        self.packed.next_back().map(|p| self.materials[p.material as usize].spring(p.a, p.b))
+    }
+}
+
+impl ExactSizeIterator for SpringsIter<'_> {}
+
+impl PartialEq for Springs<'_> {
+    /// The same springs in the same order (whatever rows of the table they use).
+    fn eq(&self, other: &Self) -> bool {
+        self.len() == other.len() && self.iter().eq(other.iter())
+    }
+}
+
+/// Rows of the material table's look-up cache ([`Model`]'s `recent`): a direct-mapped cache of
+/// recently used rows, which finds every row of a scene with up to a few dozen distinct constants
+/// and costs nothing when they are all distinct (no map of every row).
+const RECENT: usize = 64;
+/// Slots of the cache a look-up tries.
+const PROBES: usize = 8;
+
 /// The world's constants: gravity, drag, walls.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Environment {
@@ -114,7 +274,14 @@ impl ModelError {
 pub struct Model {
     mass: Vec<f64>,
     inv_mass: Vec<f64>,
-    springs: Vec<Spring>,
+    /// The springs, in the user's order, compact ([`PackedSpring`]).
+    springs: Vec<PackedSpring>,
+    /// Their constants, a row per distinct (rest length, stiffness, damping) as far as the
+    /// look-up cache finds them; rows no spring uses any more are dropped when they outnumber the
+    /// springs ([`Model::compact_materials`]).
+    materials: Vec<Material>,
+    /// Direct-mapped cache, by the constants' bits, of table rows (`u32::MAX`: empty).
+    recent: [u32; RECENT],
     /// The environment, checked on the way in ([`Model::new`], [`Model::set_env`]).
     env: Environment,
     /// The spring pass's blocks ([`SpringBlocks`]), a function of the springs: made on first use
@@ -128,7 +295,7 @@ impl PartialEq for Model {
     fn eq(&self, other: &Self) -> bool {
         self.mass == other.mass
             && self.inv_mass == other.inv_mass
-            && self.springs == other.springs
+            && self.springs() == other.springs()
             && self.env == other.env
     }
 }
@@ -137,26 +304,31 @@ impl PartialEq for Model {
 pub(crate) const BLOCK_SPRINGS: usize = 8192;
 /// The most blocks a model is cut into: larger models get larger blocks.
 pub(crate) const MAX_BLOCKS: usize = 64;
+/// The most colours ([`SpringBlocks`]): springs in an order that needs more stay one block.
+const MAX_COLOURS: usize = 8;
 
-/// The springs cut into consecutive blocks, the unit of work of the spring pass: each block's
-/// forces are summed into a buffer of its own (block 0's into the forces themselves), which
-/// covers only the particles its springs touch (its window), and the buffers are then added
-/// particle by particle in block order. The cut depends on the springs alone, never on the
-/// number of threads, so every thread count adds every force in the same order: the same bits.
+/// The springs cut into consecutive blocks, the unit of work of the spring pass, and the blocks
+/// sorted into colours: blocks of one colour touch disjoint particles (`lo..=hi`), so the
+/// workers sum a colour's blocks straight into the forces at the same time, and the colours
+/// follow one another. A particle's force is then summed colour by colour, in each colour by
+/// the one block that touches it, in spring order: the cut and the colours depend on the springs
+/// alone, never on the number of threads, so every thread count adds every force in the same
+/// order — the same bits — with no per-block buffers to clear and add up.
 ///
-/// Springs emitted particle by particle (every preset, a lattice, an import) give narrow
-/// windows; when the windows would hold more than [`WINDOW_BUDGET`] particle slots per particle
-/// (springs in no useful order) the springs stay one block, the serial pass.
+/// Springs emitted particle by particle (every preset, a lattice, an import) give narrow blocks
+/// and two or three colours (a lattice's bend springs, emitted after the rest, two more); when
+/// the blocks would need more than [`MAX_COLOURS`], or the springs restart from lower particles
+/// too often (springs in no useful order), they stay one block, the serial pass.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SpringBlocks {
     /// The blocks, in spring order (one at least, perhaps empty).
     pub blocks: Vec<SpringBlock>,
-    /// Particle slots of the windows of blocks 1.. together (block 0 sums into the forces).
-    pub window_len: usize,
+    /// The blocks by colour: `by_colour[colours[c]..colours[c + 1]]` are colour `c`'s, in
+    /// spring order.
+    pub by_colour: Vec<usize>,
+    /// Where each colour starts in `by_colour`, and its end last.
+    pub colours: Vec<usize>,
 }
-
-/// Most window slots per particle, over all blocks but the first ([`SpringBlocks`]).
-const WINDOW_BUDGET: usize = 4;
 
 /// One block of springs and the particles they touch.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -167,42 +339,55 @@ pub(crate) struct SpringBlock {
     /// The particles its springs touch lie in `lo..=hi`.
     pub lo: usize,
     pub hi: usize,
-    /// Where its window starts in the windows buffer (blocks 1..; 0 for block 0).
-    pub offset: usize,
 }
 
 impl SpringBlocks {
     /// The blocks of `springs` among `particles` particles.
-    fn of(springs: &[Spring], particles: usize) -> SpringBlocks {
-        let size = BLOCK_SPRINGS.max(springs.len().div_ceil(MAX_BLOCKS));
-        let mut blocks = Vec::with_capacity(springs.len().div_ceil(size));
-        let mut window_len = 0;
-        for (k, chunk) in springs.chunks(size).enumerate() {
-            let (lo, hi) = chunk.iter().fold((usize::MAX, 0), |(lo, hi), s| {
+    fn of(springs: &[PackedSpring], particles: usize) -> SpringBlocks {
+        let size = BLOCK_SPRINGS.max(springs.len().div_ceil(MAX_BLOCKS - 4));
+        let range = |run: &[PackedSpring]| {
+            run.iter().fold((usize::MAX, 0), |(lo, hi), s| {
                 let (a, b) = (s.a as usize, s.b as usize);
                 (lo.min(a).min(b), hi.max(a).max(b))
-            });
-            let offset = if k == 0 { 0 } else { window_len };
-            if k > 0 {
-                window_len += hi - lo + 1;
+            })
+        };
+        // Cut every `size` springs, and where the first particles start again from lower down
+        // (a lattice emits its bend springs after the others) once a block has a quarter of its
+        // least size: a block across that seam would touch both runs' particles and overlap
+        // every other block.
+        let mut blocks = Vec::with_capacity(springs.len().div_ceil(size) + 4);
+        let mut start = 0;
+        for s in 1..=springs.len() {
+            let seam = s < springs.len() && springs[s].a < springs[s - 1].a && s - start >= BLOCK_SPRINGS / 4;
+            if s == springs.len() || s - start == size || seam {
+                let (lo, hi) = range(&springs[start..s]);
+                blocks.push(SpringBlock { start, end: s, lo, hi });
+                start = s;
             }
-            blocks.push(SpringBlock { start: k * size, end: k * size + chunk.len(), lo, hi, offset });
         }
-        // One block at least: block 0 also clears the forces, springs or none.
-        if window_len > WINDOW_BUDGET * particles || blocks.is_empty() {
-            let end = springs.len();
-            return SpringBlocks {
-                blocks: vec![SpringBlock {
-                    start: 0,
-                    end,
-                    lo: 0,
-                    hi: particles.saturating_sub(1),
-                    offset: 0,
-                }],
-                window_len: 0,
-            };
+        // Greedy colouring: each block takes the first colour none of whose blocks it overlaps.
+        let mut colour_of: Vec<Vec<usize>> = Vec::new();
+        for (k, b) in blocks.iter().enumerate() {
+            let free = colour_of
+                .iter()
+                .position(|c| c.iter().all(|&j| blocks[j].hi < b.lo || b.hi < blocks[j].lo));
+            match free {
+                Some(c) => colour_of[c].push(k),
+                None => colour_of.push(vec![k]),
+            }
         }
-        SpringBlocks { blocks, window_len }
+        if colour_of.len() > MAX_COLOURS || blocks.len() <= 1 || blocks.len() > MAX_BLOCKS {
+            // One block: the serial pass (it also clears the forces, springs or none).
+            let block = SpringBlock { start: 0, end: springs.len(), lo: 0, hi: particles.saturating_sub(1) };
+            return SpringBlocks { blocks: vec![block], by_colour: vec![0], colours: vec![0, 1] };
+        }
+        let mut colours = vec![0];
+        let mut by_colour = Vec::with_capacity(blocks.len());
+        for c in colour_of {
+            by_colour.extend(c);
+            colours.push(by_colour.len());
+        }
+        SpringBlocks { blocks, by_colour, colours }
     }
 }
 
@@ -214,6 +399,8 @@ impl Model {
             mass: Vec::new(),
             inv_mass: Vec::new(),
             springs: Vec::new(),
+            materials: Vec::new(),
+            recent: [u32::MAX; RECENT],
             env,
             blocks: OnceLock::new(),
         })
@@ -239,6 +426,15 @@ impl Model {
         self.springs.reserve_exact(springs);
     }
 
+    /// Drops the spare room of the particles, springs and constants (after building a model of
+    /// unknown size).
+    pub fn shrink_to_fit(&mut self) {
+        self.mass.shrink_to_fit();
+        self.inv_mass.shrink_to_fit();
+        self.springs.shrink_to_fit();
+        self.materials.shrink_to_fit();
+    }
+
     /// Adds a particle of `mass` kg (pinned: infinite mass, never moves) and returns its index.
     pub fn add_particle(&mut self, mass: f64, pinned: bool) -> Result<u32, ModelError> {
         let i = self.mass.len();
@@ -257,8 +453,51 @@ impl Model {
         let s = self.springs.len();
         self.check_spring(s, &spring)?;
         self.blocks = OnceLock::new();
-        self.springs.push(spring);
+        let material = self.material(&spring);
+        self.springs.push(PackedSpring { a: spring.a, b: spring.b, material });
         Ok(s as u32)
+    }
+
+    /// The table row of `spring`'s constants: a row the cache remembers with the same bits, or a
+    /// new one.
+    fn material(&mut self, spring: &Spring) -> u32 {
+        let m = Material::of(spring);
+        let bits = m.bits();
+        // A cheap mix of the three constants' bits (the slot only needs to spread them).
+        let h = bits.iter().fold(0u64, |h, &b| (h ^ b).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let home = (h >> 58) as usize % RECENT;
+        // Linear probing over a few slots: every row of a scene with a few dozen distinct
+        // constants is found; beyond that a row may be written twice, never lost.
+        let mut empty = None;
+        for probe in 0..PROBES {
+            let slot = (home + probe) % RECENT;
+            let row = self.recent[slot];
+            match self.materials.get(row as usize) {
+                Some(found) if found.bits() == bits => return row,
+                None if empty.is_none() => empty = Some(slot),
+                _ => {}
+            }
+        }
+        let row = self.materials.len() as u32;
+        self.materials.push(m);
+        self.recent[empty.unwrap_or(home)] = row;
+        row
+    }
+
+    /// Rebuilds the material table from the springs' constants when it holds more rows than
+    /// springs (edits leave rows behind), or always with `force`.
+    fn compact_materials(&mut self, force: bool) {
+        if !force && self.materials.len() <= self.springs.len() + RECENT {
+            return;
+        }
+        let old = std::mem::take(&mut self.materials);
+        self.recent = [u32::MAX; RECENT];
+        let mut springs = std::mem::take(&mut self.springs);
+        for p in &mut springs {
+            p.material = self.material(&old[p.material as usize].spring(p.a, p.b));
+        }
+        self.springs = springs;
+        self.materials.shrink_to_fit();
     }
 
     fn check_spring(&self, s: usize, sp: &Spring) -> Result<(), ModelError> {
@@ -338,7 +577,9 @@ impl Model {
         }
         self.check_spring(s, &spring)?;
         self.blocks = OnceLock::new();
-        self.springs[s] = spring;
+        let material = self.material(&spring);
+        self.springs[s] = PackedSpring { a: spring.a, b: spring.b, material };
+        self.compact_materials(false);
         Ok(())
     }
 
@@ -352,7 +593,10 @@ impl Model {
             ));
         }
         self.blocks = OnceLock::new();
-        Ok(self.springs.remove(s))
+        let p = self.springs.remove(s);
+        let spring = self.materials[p.material as usize].spring(p.a, p.b);
+        self.compact_materials(false);
+        Ok(spring)
     }
 
     /// Removes the particles in `remove` (any order; a repeated index counts once) and every
@@ -399,6 +643,7 @@ impl Model {
             s.a = map[s.a as usize].expect("kept");
             s.b = map[s.b as usize].expect("kept");
         }
+        self.compact_materials(false);
         Ok(map)
     }
 
@@ -407,9 +652,30 @@ impl Model {
         self.springs.iter().position(|s| (s.a == a && s.b == b) || (s.a == b && s.b == a))
     }
 
-    /// The springs.
-    pub fn springs(&self) -> &[Spring] {
-        &self.springs
+    /// The springs, as [`Spring`] values in the model's order.
+    pub fn springs(&self) -> Springs<'_> {
+        Springs { packed: &self.springs, materials: &self.materials }
+    }
+
+    /// Bytes the model holds on the heap, by structure (capacity, not length: what it asked the
+    /// allocator for): for the memory breakdown of `softstep bench`.
+    pub fn heap_bytes(&self) -> Vec<(&'static str, usize)> {
+        use std::mem::size_of;
+        let blocks = self.blocks.get().map_or(0, |b| {
+            b.blocks.capacity() * size_of::<SpringBlock>()
+                + (b.by_colour.capacity() + b.colours.capacity()) * size_of::<usize>()
+        });
+        vec![
+            ("masses", (self.mass.capacity() + self.inv_mass.capacity()) * size_of::<f64>()),
+            ("springs", self.springs.capacity() * size_of::<PackedSpring>()),
+            ("spring constants", self.materials.capacity() * size_of::<Material>()),
+            ("spring blocks", blocks),
+        ]
+    }
+
+    /// Rows of the spring-constant table (distinct constants, as far as the table found them).
+    pub fn spring_constant_rows(&self) -> usize {
+        self.materials.len()
     }
 
     /// The spring pass's blocks, made now if the springs changed since they were last asked for.
@@ -421,10 +687,12 @@ impl Model {
     pub fn set_all_springs(&mut self, stiffness: f64, damping: f64) -> Result<(), ModelError> {
         non_negative("springs[*].stiffness", stiffness)?;
         non_negative("springs[*].damping", damping)?;
-        for s in &mut self.springs {
-            s.stiffness = stiffness;
-            s.damping = damping;
+        for m in &mut self.materials {
+            m.stiffness = stiffness;
+            m.damping = damping;
         }
+        // Rows that differed only in these constants are one now.
+        self.compact_materials(true);
         Ok(())
     }
 }
@@ -444,4 +712,66 @@ fn non_negative(path: impl std::fmt::Display, x: f64) -> Result<(), ModelError> 
         return Err(ModelError::new(path.to_string(), format!("must be a finite number ≥ 0, got {x}")));
     }
     Ok(())
+}
+
+/// The spring pass's blocks: consecutive runs covering every spring once, and colours whose
+/// blocks never share a particle (what lets the workers sum a colour's blocks into the same
+/// forces at once); the spring table keeps each spring's constants.
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lattice_model(name: &str) -> Model {
+        crate::presets::preset(name).unwrap().build(name).unwrap().0
+    }
+
+    #[test]
+    fn blocks_cover_the_springs_in_order_and_a_colour_never_shares_a_particle() {
+        for name in ["lattice-12", "lattice-20", "cloth-64"] {
+            let m = lattice_model(name);
+            let sb = m.spring_blocks();
+            let mut next = 0;
+            for b in &sb.blocks {
+                assert_eq!(b.start, next, "{name}: blocks must follow one another");
+                next = b.end;
+                for s in &m.springs[b.start..b.end] {
+                    assert!((b.lo..=b.hi).contains(&(s.a as usize)) && (b.lo..=b.hi).contains(&(s.b as usize)));
+                }
+            }
+            assert_eq!(next, m.springs.len(), "{name}: every spring in a block");
+            let mut seen = vec![false; sb.blocks.len()];
+            for c in sb.colours.windows(2) {
+                let these = &sb.by_colour[c[0]..c[1]];
+                for (i, &j) in these.iter().enumerate() {
+                    assert!(!std::mem::replace(&mut seen[j], true), "{name}: block {j} in two colours");
+                    for &k in &these[i + 1..] {
+                        let (p, q) = (&sb.blocks[j], &sb.blocks[k]);
+                        assert!(p.hi < q.lo || q.hi < p.lo, "{name}: blocks {j} and {k} share particles");
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&s| s), "{name}: every block has a colour");
+        }
+        // lattice-20 is cut in parallel work: more blocks than colours.
+        let sb = lattice_model("lattice-20").spring_blocks().clone();
+        assert!(sb.blocks.len() >= 2 * (sb.colours.len() - 1), "{sb:?}");
+    }
+
+    #[test]
+    fn shared_constants_take_one_row_and_every_spring_reads_back_its_own() {
+        let m = lattice_model("lattice-6");
+        // Four rest lengths (0.1, √2·0.1, √3·0.1, 0.2) under one ks and kd.
+        assert_eq!(m.spring_constant_rows(), 4);
+        let scene = crate::presets::preset("lattice-6").unwrap();
+        for (s, d) in m.springs().iter().zip(&scene.springs) {
+            assert_eq!((s.a, s.b, s.stiffness, s.damping, Some(s.rest_length)), (d.a, d.b, d.stiffness, d.damping, d.rest_length));
+        }
+        let mut edited = m.clone();
+        edited.set_spring(3, Spring { rest_length: 0.7, ..m.springs().get(3) }).unwrap();
+        assert_eq!(edited.springs().get(3).rest_length, 0.7);
+        assert_eq!(edited.springs().get(4), m.springs().get(4));
+        edited.set_all_springs(9.0, 1.0).unwrap();
+        assert_eq!(edited.spring_constant_rows(), 5, "rows differing only in ks, kd merge; 0.7 stays apart");
+        assert!(edited.springs().iter().all(|s| s.stiffness == 9.0 && s.damping == 1.0));
+    }
 }

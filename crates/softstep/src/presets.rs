@@ -7,7 +7,9 @@
 use std::ops::RangeInclusive;
 
 use crate::integrate::Method;
-use crate::scene::{EnvironmentDef, ParticleDef, Scene, SimulationDef, SpringDef, FORMAT};
+use crate::model::Spring;
+use crate::scene::{EnvironmentDef, ParticleDef, Scene, SceneError, SimulationDef, SpringDef, FORMAT};
+use crate::world::World;
 use crate::surface::lattice_faces;
 
 /// A preset's name (with `N` for the sized ones) and what it is.
@@ -199,7 +201,62 @@ fn diamond() -> Scene {
 /// drag 0.04, g = −9.81, RK4 at 1 ms; in a box that holds it with a metre to spare. Its size grows
 /// with N (0.1 (N − 1) m, N³ kg): the benchmark's scene, not a physical body.
 fn lattice(n: usize) -> Scene {
-    let (particles, springs) = cube(n, 0.1, [0.0, 1.0, 0.0], 1.0, 500.0, 0.5);
+    let mut springs = Vec::with_capacity(count(|sink| lattice_springs(n, sink)));
+    lattice_springs(n, &mut |s| springs.push(s));
+    Scene { springs, ..lattice_without_springs(n) }
+}
+
+/// [`lattice`]'s springs, one at a time into `sink`, in its order.
+fn lattice_springs(n: usize, sink: &mut dyn FnMut(SpringDef)) {
+    cube_springs(n, 0.1, 500.0, 0.5, sink);
+}
+
+/// How many springs `springs` emits.
+fn count(springs: impl FnOnce(&mut dyn FnMut(SpringDef))) -> usize {
+    let mut count = 0;
+    springs(&mut |_| count += 1);
+    count
+}
+
+/// The preset `name` as a world ready to step, or `None` when it is not a preset. A preset that
+/// can make its springs one at a time (`lattice-N`) hands each straight to the model, which keeps
+/// it in its compact form: the scene's 40-byte copy of every spring is never made (lattice-64:
+/// 162 MB, more than the whole world). Every other preset is built through its scene, so either
+/// way the world is the one [`Scene::world`] builds from [`preset`], to the bit.
+pub fn world(name: &str) -> Option<Result<World, SceneError>> {
+    let origin = format!("preset {name}");
+    let lattice = name.strip_prefix("lattice-").and_then(|n| n.parse::<usize>().ok());
+    let Some(n) = lattice.filter(|n| FAMILIES.iter().any(|f| f.prefix == "lattice" && f.sizes.contains(n)))
+    else {
+        return preset(name).map(|scene| scene.world(&origin));
+    };
+    let err = |path: String, problem: String| SceneError { origin: origin.clone(), path, problem };
+    Some((|| {
+        let (mut model, state, method, settings) = lattice_without_springs(n).build(&origin)?;
+        model.reserve(0, count(|sink| lattice_springs(n, sink)));
+        let mut result = Ok(());
+        lattice_springs(n, &mut |s| {
+            let spring = Spring {
+                a: s.a,
+                b: s.b,
+                rest_length: s.rest_length.expect("the lattice gives every rest length"),
+                stiffness: s.stiffness,
+                damping: s.damping,
+            };
+            if result.is_ok() {
+                result = model.add_spring(spring).map(drop).map_err(|e| err(e.path, e.problem));
+            }
+        });
+        result?;
+        World::new(model, state, method, settings)
+            .map_err(|e| err(format!("simulation.{}", e.field), e.problem))
+    })())
+}
+
+/// [`lattice`] without its springs: particles, faces, environment and settings.
+fn lattice_without_springs(n: usize) -> Scene {
+    let particles = cube_particles(n, 0.1, [0.0, 1.0, 0.0], 1.0);
+    let springs = Vec::new();
     let reach = 1.0 + 0.1 * n as f64 * 1.02 + 1.0; // top of the lattice plus a metre
     let environment = falling(0.04, 0.5, 0.0, [2.0 * reach.ceil(); 3]);
     let simulation = SimulationDef {
@@ -223,7 +280,9 @@ fn jello(n: usize) -> Scene {
     let mass = JELLO_MASS / (n * n * n) as f64;
     let floor = -0.5 * JELLO_BOX;
     let origin = [-0.5 * JELLO_SIDE, floor + JELLO_DROP, -0.5 * JELLO_SIDE];
-    let (particles, springs) = cube(n, spacing, origin, mass, JELLO_KS * spacing, JELLO_KD * spacing);
+    let particles = cube_particles(n, spacing, origin, mass);
+    let mut springs = Vec::new();
+    cube_springs(n, spacing, JELLO_KS * spacing, JELLO_KD * spacing, &mut |s| springs.push(s));
     let environment = falling(DRAG_RATE_JELLO * mass, 0.5, 0.0, [JELLO_BOX; 3]);
     let mut jello = sized(format!("jello-{n}"), particles, springs, environment);
     jello.faces = cube_faces(n);
@@ -253,18 +312,8 @@ const JELLO_DROP: f64 = 0.5;
 /// Side of the jello's box, m.
 const JELLO_BOX: f64 = 4.0;
 
-/// An n×n×n lattice of `mass` particles `spacing` apart from `origin`, sheared by x += 0.02 y,
-/// and its springs in `ref_rk4.c`'s order: every pair in a 3×3×3 neighbourhood (structural and
-/// shear), then axis neighbours two apart (bend), rest lengths of the unsheared lattice.
-fn cube(
-    n: usize,
-    spacing: f64,
-    origin: [f64; 3],
-    mass: f64,
-    ks: f64,
-    kd: f64,
-) -> (Vec<ParticleDef>, Vec<SpringDef>) {
-    let id = |i: usize, j: usize, k: usize| (i * n + j) * n + k;
+/// An n×n×n lattice of `mass` particles `spacing` apart from `origin`, sheared by x += 0.02 y.
+fn cube_particles(n: usize, spacing: f64, origin: [f64; 3], mass: f64) -> Vec<ParticleDef> {
     let mut particles = Vec::with_capacity(n * n * n);
     for i in 0..n {
         for j in 0..n {
@@ -275,10 +324,15 @@ fn cube(
             }
         }
     }
-    let mut springs = Vec::new();
-    let mut add = |a: usize, b: usize, rest: f64| {
-        springs.push(SpringDef { rest_length: Some(rest), ..spring(a, b, ks, kd) })
-    };
+    particles
+}
+
+/// The springs of [`cube_particles`]'s lattice into `sink`, in `ref_rk4.c`'s order: every pair in
+/// a 3×3×3 neighbourhood (structural and shear), then axis neighbours two apart (bend), rest
+/// lengths of the unsheared lattice.
+fn cube_springs(n: usize, spacing: f64, ks: f64, kd: f64, sink: &mut dyn FnMut(SpringDef)) {
+    let id = |i: usize, j: usize, k: usize| (i * n + j) * n + k;
+    let mut add = |a: usize, b: usize, rest: f64| sink(SpringDef { rest_length: Some(rest), ..spring(a, b, ks, kd) });
     let inside = |c: i64| (0..n as i64).contains(&c);
     for i in 0..n {
         for j in 0..n {
@@ -316,7 +370,6 @@ fn cube(
             }
         }
     }
-    (particles, springs)
 }
 
 /// Cloth side, m.

@@ -273,6 +273,20 @@ impl World {
         })
     }
 
+    /// Bytes the world holds on the heap, by structure (allocated capacity): the model's
+    /// ([`Model::heap_bytes`]), the state, the step's scratch (the start state and its
+    /// derivative) and the integrator's workspace. For the memory
+    /// breakdown of `softstep bench`.
+    pub fn heap_bytes(&self) -> Vec<(&'static str, usize)> {
+        let f64s = |v: &Vec<f64>| v.capacity() * std::mem::size_of::<f64>();
+        let s = &self.scratch;
+        let mut parts = self.model.heap_bytes();
+        parts.push(("state", self.state.y().len() * std::mem::size_of::<f64>()));
+        parts.push(("step scratch (start state, its derivative)", f64s(&s.f0) + f64s(&s.y0) + s.free.capacity()));
+        parts.push(("integrator workspace", self.solver.heap_bytes()));
+        parts
+    }
+
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model

@@ -23,17 +23,17 @@ fn edits() -> Vec<Edit> {
         ("friction 0.5", |w| w.edit_model(|m| set_env(m, |e| e.friction = 0.5))),
         ("box ×2", |w| w.edit_model(|m| set_env(m, |e| e.world_box = e.world_box.map(|b| 2.0 * b)))),
         ("stiffness ×4", |w| {
-            let (ks, kd) = (w.model().springs()[0].stiffness, w.model().springs()[0].damping);
+            let (ks, kd) = (w.model().springs().get(0).stiffness, w.model().springs().get(0).damping);
             w.edit_model(|m| m.set_all_springs(4.0 * ks, kd)).unwrap()
         }),
         ("damping ×10", |w| {
-            let (ks, kd) = (w.model().springs()[0].stiffness, w.model().springs()[0].damping);
+            let (ks, kd) = (w.model().springs().get(0).stiffness, w.model().springs().get(0).damping);
             w.edit_model(|m| m.set_all_springs(ks, 10.0 * kd)).unwrap()
         }),
         ("rest lengths ×1.5", |w| {
             w.edit_model(|m| {
                 for s in 0..m.springs().len() {
-                    let spring = Spring { rest_length: 1.5 * m.springs()[s].rest_length, ..m.springs()[s] };
+                    let spring = Spring { rest_length: 1.5 * m.springs().get(s).rest_length, ..m.springs().get(s) };
                     m.set_spring(s, spring).unwrap();
                 }
             })
@@ -47,7 +47,7 @@ fn edits() -> Vec<Edit> {
         }),
         ("spring added", |w| {
             let x = w.state().x();
-            let spring = Spring { a: 0, b: 6, rest_length: x[0].distance(x[6]), ..w.model().springs()[0] };
+            let spring = Spring { a: 0, b: 6, rest_length: x[0].distance(x[6]), ..w.model().springs().get(0) };
             w.edit_model(|m| m.add_spring(spring)).unwrap();
         }),
         ("spring removed", |w| {

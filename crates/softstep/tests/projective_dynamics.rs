@@ -124,7 +124,7 @@ fn a_model_edit_or_a_new_step_refactorises_and_nothing_else_does() {
     assert_eq!(run(&mut w, h), 5, "a new pin");
     assert_eq!(run(&mut w, h / 2.0), 6, "a new step");
     w.edit_model(|m| {
-        let s = m.springs()[0];
+        let s = m.springs().get(0);
         m.set_spring(0, softstep::model::Spring { rest_length: 1.1 * s.rest_length, ..s }).unwrap()
     });
     assert_eq!(run(&mut w, h / 2.0), 6, "rest lengths are in the local step, not the matrix");

@@ -17,7 +17,7 @@ fn omitted_fields_take_the_classic_defaults() {
     assert_eq!(model.mass(), &[1.0, 1.0]);
     assert!(model.is_pinned(1) && !model.is_pinned(0));
     assert_eq!(state.v()[0], glam::DVec3::ZERO);
-    assert_eq!(model.springs()[0].rest_length, 5.0, "rest length defaults to the initial distance");
+    assert_eq!(model.springs().get(0).rest_length, 5.0, "rest length defaults to the initial distance");
     assert_eq!(model.env().gravity, glam::DVec3::new(0.0, -0.2, 0.0));
     assert_eq!((model.env().drag, model.env().restitution, model.env().friction), (0.04, 0.8, 0.0));
     assert_eq!(model.env().world_box, Some(glam::DVec3::splat(15.0)));

@@ -77,6 +77,19 @@ pub struct Bench {
     pub run_peak_rss_bytes: Option<u64>,
     /// `run_peak_rss_bytes` / `springs`.
     pub run_bytes_per_spring: Option<f64>,
+    /// The process's resident memory once the world was built, before the run, bytes (Linux's
+    /// `VmRSS`); `null` where the system does not say.
+    pub built_rss_bytes: Option<u64>,
+    /// What the world holds on the heap after the run, by structure (`World::heap_bytes`).
+    pub heap: Vec<HeapPart>,
+}
+
+/// One structure of the world and its size.
+#[derive(Serialize)]
+pub struct HeapPart {
+    pub structure: &'static str,
+    pub bytes: usize,
+    pub bytes_per_spring: f64,
 }
 
 fn springs_of(world: &softstep::World) -> usize {
@@ -90,9 +103,14 @@ fn reset_peak_rss() -> bool {
 
 /// The process's peak resident set size, bytes (`VmHWM` of `/proc/self/status`), where known.
 fn peak_rss_bytes() -> Option<u64> {
+    status_bytes("VmHWM:")
+}
+
+/// A `kB` line of `/proc/self/status` in bytes, where known.
+fn status_bytes(key: &str) -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.trim_start_matches("VmHWM:").trim().trim_end_matches("kB").trim().parse().ok()?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
+    let kb: u64 = line.trim_start_matches(key).trim().trim_end_matches("kB").trim().parse().ok()?;
     Some(kb * 1024)
 }
 
@@ -107,10 +125,8 @@ pub fn main(args: Args) -> CliResult {
         KernelChoice::Avx => Kernel::Avx,
     };
     set_kernel(kernel).map_err(|e| CliError::Input(format!("--kernel {kernel}: {e}")))?;
-    let loaded = load::scene(&args.scene)?;
-    let mut world = loaded.scene.world(&loaded.origin)?;
-    let name = loaded.scene.name.clone();
-    drop(loaded); // the scene's copy of every particle and spring is not needed to run
+    // A preset is built straight into its world: no scene's copy of its springs.
+    let (mut world, name) = load::world(&args.scene)?;
     world.set_method(args.integrator);
     let control = softstep::ode::StepControl { max_steps: args.max_steps, ..*world.step_control() };
     world.set_step_control(control).map_err(|e| CliError::Input(format!("--{}: {}", e.field, e.problem)))?;
@@ -118,6 +134,7 @@ pub fn main(args: Args) -> CliResult {
         .set_threads(args.threads)
         .map_err(|e| CliError::Input(format!("--threads {}: {e}", args.threads)))?;
     let h = world.settings().max_step();
+    let built_rss = status_bytes("VmRSS:");
     let setup_peak = peak_rss_bytes();
     let reset = reset_peak_rss();
     let started = std::time::Instant::now();
@@ -149,6 +166,16 @@ pub fn main(args: Args) -> CliResult {
         bytes_per_spring: per_spring(whole_peak),
         run_peak_rss_bytes: run_peak,
         run_bytes_per_spring: per_spring(run_peak),
+        built_rss_bytes: built_rss,
+        heap: world
+            .heap_bytes()
+            .into_iter()
+            .map(|(structure, bytes)| HeapPart {
+                structure,
+                bytes,
+                bytes_per_spring: bytes as f64 / springs_of(&world) as f64,
+            })
+            .collect(),
     };
     if args.json {
         crate::outln!("{}", serde_json::to_string_pretty(&b).expect("bench serialises"))?;

@@ -116,16 +116,20 @@ pub fn accelerations_with<const MEASURE: bool>(
     let n = model.len();
     assert!(x.len() == n && v.len() == n && a.len() == n, "state and model sizes differ");
     let mut totals = ForceTotals::default();
-
+    // Without applied forces (the usual case) the spring pass's last sweep over the particles
+    // also makes the accelerations, on every worker; otherwise the applied forces come between.
+    let applied = (!ext.user_particles.is_empty() && ext.user_force != DVec3::ZERO) || ext.mouse.is_some();
     match parallel {
-        Some(p) => p.spring_and_drag_forces::<MEASURE>(model, x, v, a, &mut totals),
-        None => ParallelForces::single().spring_and_drag_forces::<MEASURE>(model, x, v, a, &mut totals),
+        Some(p) => p.spring_and_drag_forces::<MEASURE>(model, x, v, a, !applied, &mut totals),
+        None => ParallelForces::single().spring_and_drag_forces::<MEASURE>(model, x, v, a, !applied, &mut totals),
     }
     if MEASURE {
         totals.drag_power = drag_power(model, v);
     }
-    applied_forces::<MEASURE>(model, ext, x, v, a, &mut totals);
-    to_accelerations(model, a);
+    if applied {
+        applied_forces::<MEASURE>(model, ext, x, v, a, &mut totals);
+        to_accelerations(model, a);
+    }
     totals
 }
 
@@ -190,7 +194,8 @@ fn applied_forces<const MEASURE: bool>(
     }
 }
 
-/// Forces to accelerations; gravity is an acceleration. Pinned particles: inverse mass 0.
+/// Forces to accelerations; gravity is an acceleration. Pinned particles: inverse mass 0. (The
+/// spring pass does the same per particle when no applied force comes between.)
 fn to_accelerations(model: &Model, a: &mut [DVec3]) {
     let gravity = model.env().gravity;
     for (ai, &w) in a.iter_mut().zip(model.inv_mass()) {
@@ -251,14 +256,25 @@ impl SecondOrder for ParticleSystem<'_> {
     fn constraints(&mut self) -> Option<&mut dyn DistanceConstraints> {
         Some(self)
     }
+
+    fn for_chunks(&self, len: usize, work: &(dyn Fn(std::ops::Range<usize>) + Sync)) {
+        match self.parallel.as_deref() {
+            Some(p) => p.for_chunks(len, VECTOR_CHUNK, work),
+            None => work(0..len),
+        }
+    }
 }
+
+/// Elements per chunk of an integrator's vector update on the workers ([`SecondOrder::for_chunks`]):
+/// 128 KB of each vector, large enough that a chunk's work outweighs handing it over.
+const VECTOR_CHUNK: usize = 16 * 1024;
 
 impl DistanceConstraints for ParticleSystem<'_> {
     fn inverse_masses(&self) -> &[f64] {
         self.model.inv_mass()
     }
 
-    fn springs(&self) -> &[crate::model::Spring] {
+    fn springs(&self) -> crate::model::Springs<'_> {
         self.model.springs()
     }
 

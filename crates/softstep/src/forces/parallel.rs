@@ -1,13 +1,13 @@
 //! The spring pass in blocks ([`crate::model::SpringBlocks`]), on the calling thread or split
 //! over a thread pool (feature `parallel`), with the same bits for every number of threads.
 //!
-//! A pass has two phases. First every block sums its springs' forces into its own buffer (block
-//! 0 into the forces, the others into windows covering the particles they touch); the blocks
-//! are taken one at a time from a shared counter by whichever thread is free, the calling
-//! thread included, so a helper that the operating system has not yet scheduled costs nothing
-//! but the blocks it does not take. Then the particles, cut into fixed chunks and taken the same
-//! way, add the windows in block order and the drag. Which thread computes a block or a chunk
-//! never changes what is added to what, or in which order.
+//! A pass clears the forces, then runs the blocks colour by colour: a colour's blocks touch
+//! disjoint particles, so each sums its springs' forces straight into the forces; they are taken
+//! one at a time from a shared counter by whichever thread is free, the calling thread
+//! included, so a helper that the operating system has not yet scheduled costs nothing but the
+//! blocks it does not take. Then the particles, cut into fixed chunks and taken the same way,
+//! add the drag (and, without applied forces, become accelerations). Which thread computes a
+//! block or a chunk never changes what is added to what, or in which order.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -19,14 +19,12 @@ use crate::model::{Model, SpringBlock, MAX_BLOCKS};
 /// Particles per chunk of the second phase.
 const CHUNK_PARTICLES: usize = 4096;
 
-/// The spring pass's scratch — the blocks' windows and sums — and its workers: the calling
-/// thread alone, or a pool of helpers beside it (feature `parallel`).
+/// The spring pass's scratch — the blocks' measurements — and its workers: the calling thread
+/// alone, or a pool of helpers beside it (feature `parallel`).
 pub struct ParallelForces {
     #[cfg(feature = "parallel")]
     pool: Option<rayon::ThreadPool>,
     workers: usize,
-    /// The windows of blocks 1.., one after another (grown when the model grows).
-    windows: Vec<DVec3>,
     /// Each block's measurements.
     sums: [ForceTotals; MAX_BLOCKS],
 }
@@ -38,7 +36,6 @@ impl ParallelForces {
             #[cfg(feature = "parallel")]
             pool: None,
             workers: 1,
-            windows: Vec::new(),
             sums: [ForceTotals::default(); MAX_BLOCKS],
         }
     }
@@ -76,46 +73,61 @@ impl ParallelForces {
         self.workers
     }
 
+
     /// Every spring's force and the drag into `a` (whose old contents are ignored), and with
-    /// `MEASURE` the springs' measurements into `totals`.
+    /// `MEASURE` the springs' measurements into `totals`. With `accelerations` (when no applied
+    /// force comes between) the forces are turned into accelerations in the same pass over the
+    /// particles, `a = F/m + g` (0 for a pinned particle), [`super::to_accelerations`]'s
+    /// arithmetic.
     pub(super) fn spring_and_drag_forces<const MEASURE: bool>(
         &mut self,
         model: &Model,
         x: &[DVec3],
         v: &[DVec3],
         a: &mut [DVec3],
+        accelerations: bool,
         totals: &mut ForceTotals,
     ) {
-        let blocks = &model.spring_blocks().blocks;
-        self.windows.resize(model.spring_blocks().window_len, DVec3::ZERO); // grows only with the model
+        let sb = model.spring_blocks();
+        let blocks = &sb.blocks;
         let springs = model.springs();
         let drag = model.env().drag;
+        let finish = accelerations.then(|| (model.inv_mass(), model.env().gravity));
         let n = a.len();
-        let shared =
-            Shared { a: a.as_mut_ptr(), windows: self.windows.as_mut_ptr(), sums: self.sums.as_mut_ptr() };
-        let next_block = AtomicUsize::new(0);
+        a.fill(DVec3::ZERO);
+        let shared = Shared { a: a.as_mut_ptr(), sums: self.sums.as_mut_ptr() };
+        // SAFETY (every phase): each block index and each chunk index is taken by exactly one
+        // thread (the counters); the blocks of one colour touch disjoint particles of `a`
+        // (`SpringBlocks::of`) and block k writes its own `sums[k]`; a colour starts after the
+        // one before is done (`run` returns when all are), and the chunks after the last.
+        for c in 0..sb.colours.len() - 1 {
+            let these = &sb.by_colour[sb.colours[c]..sb.colours[c + 1]];
+            let next = AtomicUsize::new(0);
+            let phase = || loop {
+                let Some(&k) = these.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
+                unsafe { shared.block::<MEASURE>(k, &blocks[k], springs, x, v) };
+            };
+            if these.len() == 1 {
+                phase();
+            } else {
+                self.run(&phase);
+            }
+        }
         let next_chunk = AtomicUsize::new(0);
         let chunks = n.div_ceil(CHUNK_PARTICLES);
-        // SAFETY (both phases): each block index and each chunk index is taken by exactly one
-        // thread (the counters), block k writes only its own buffer (block 0: `a`, zeroed by
-        // its taker before its springs; block k > 0: its window, disjoint from the others) and
-        // its own `sums[k]`, and chunk c writes only its particles of `a`; the second phase
-        // starts after every block is done (the scope's end), reads the windows and writes `a`.
-        let blocks_phase = || loop {
-            let k = next_block.fetch_add(1, Ordering::Relaxed);
-            let Some(block) = blocks.get(k) else { break };
-            unsafe { shared.block::<MEASURE>(k, block, springs, x, v, n) };
-        };
         let chunks_phase = || loop {
             let c = next_chunk.fetch_add(1, Ordering::Relaxed);
             if c >= chunks {
                 break;
             }
             let range = c * CHUNK_PARTICLES..((c + 1) * CHUNK_PARTICLES).min(n);
-            unsafe { shared.reduce(range, &blocks[1..], v, drag) };
+            unsafe { shared.finish(range, v, drag, finish) };
         };
-        self.run(&blocks_phase);
-        self.run(&chunks_phase);
+        if chunks <= 1 {
+            chunks_phase();
+        } else {
+            self.run(&chunks_phase);
+        }
         if MEASURE {
             for t in &self.sums[..blocks.len()] {
                 totals.spring_energy += t.spring_energy;
@@ -126,6 +138,28 @@ impl ParallelForces {
                 }
             }
         }
+    }
+
+    /// Runs `work` over `0..len` cut into chunks of `chunk` (the last shorter), each chunk taken
+    /// by one worker from a shared counter, and returns when all are done; on the calling thread
+    /// alone when there is one worker or one chunk. For element-wise vector updates: an element
+    /// is computed the same way whichever thread takes it, so every thread count gives the same
+    /// bits.
+    pub(crate) fn for_chunks(&self, len: usize, chunk: usize, work: &(dyn Fn(std::ops::Range<usize>) + Sync)) {
+        let chunk = chunk.max(1);
+        if self.workers == 1 || len <= chunk {
+            work(0..len);
+            return;
+        }
+        let next = AtomicUsize::new(0);
+        let chunks = len.div_ceil(chunk);
+        self.run(&|| loop {
+            let c = next.fetch_add(1, Ordering::Relaxed);
+            if c >= chunks {
+                break;
+            }
+            work(c * chunk..((c + 1) * chunk).min(len));
+        });
     }
 
     /// Runs `work` on the calling thread and on every helper, and returns when all are done.
@@ -149,7 +183,6 @@ impl ParallelForces {
 #[derive(Clone, Copy)]
 struct Shared {
     a: *mut DVec3,
-    windows: *mut DVec3,
     sums: *mut ForceTotals,
 }
 
@@ -158,56 +191,58 @@ unsafe impl Sync for Shared {}
 unsafe impl Send for Shared {}
 
 impl Shared {
-    /// Block `k`'s springs into its buffer and its measurements into `sums[k]`.
+    /// Block `k`'s springs into `a` and its measurements into `sums[k]`.
     ///
     /// # Safety
-    /// Only one thread runs block `k`, and none reads its buffer meanwhile.
+    /// Only one thread runs block `k`, and no other thread touches particles `lo..=hi` of `a`
+    /// meanwhile.
     unsafe fn block<const MEASURE: bool>(
         self,
         k: usize,
         block: &SpringBlock,
-        springs: &[crate::model::Spring],
+        springs: crate::model::Springs<'_>,
         x: &[DVec3],
         v: &[DVec3],
-        n: usize,
     ) {
-        let base = if k == 0 {
-            std::slice::from_raw_parts_mut(self.a, n).fill(DVec3::ZERO);
-            self.a
-        } else {
-            let window =
-                std::slice::from_raw_parts_mut(self.windows.add(block.offset), block.hi - block.lo + 1);
-            window.fill(DVec3::ZERO);
-            // Particle i of the block at window[i − lo].
-            window.as_mut_ptr().wrapping_sub(block.lo)
-        };
         let sum = &mut *self.sums.add(k);
         *sum = ForceTotals::default();
-        let input = SpringInput { springs: &springs[block.start..block.end], first_index: block.start, x, v };
-        // SAFETY: every spring of the block has its ends in `lo..=hi` (`SpringBlocks::of`), which
-        // its buffer covers, and only this thread writes it.
-        serial_spring_forces::<MEASURE>(input, base, sum);
+        let input = SpringInput {
+            springs: &springs.packed()[block.start..block.end],
+            materials: springs.materials(),
+            first_index: block.start,
+            x,
+            v,
+        };
+        // SAFETY: every spring of the block has its ends in `lo..=hi` (`SpringBlocks::of`),
+        // which only this thread writes now.
+        serial_spring_forces::<MEASURE>(input, self.a, sum);
     }
 
-    /// Particles `range` of `a`: the windows of `blocks` (blocks 1..) added in block order, then
-    /// the drag, `a = −drag·v + Σ springs`.
+    /// Particles `range` of `a`: the drag, `a = −drag·v + Σ springs`, and with `finish`
+    /// (inverse masses, gravity) the acceleration `a·w + g` (0 where w = 0).
     ///
     /// # Safety
     /// Every block is done, and only this thread writes `range` of `a`.
-    unsafe fn reduce(self, range: std::ops::Range<usize>, blocks: &[SpringBlock], v: &[DVec3], drag: f64) {
+    unsafe fn finish(
+        self,
+        range: std::ops::Range<usize>,
+        v: &[DVec3],
+        drag: f64,
+        finish: Option<(&[f64], DVec3)>,
+    ) {
         let a = std::slice::from_raw_parts_mut(self.a.add(range.start), range.len());
-        for block in blocks {
-            let (lo, hi) = (block.lo.max(range.start), (block.hi + 1).min(range.end));
-            if lo >= hi {
-                continue;
+        match finish {
+            None => {
+                for (ai, vi) in a.iter_mut().zip(&v[range]) {
+                    *ai = -drag * *vi + *ai;
+                }
             }
-            let window = std::slice::from_raw_parts(self.windows.add(block.offset + lo - block.lo), hi - lo);
-            for (ai, wi) in a[lo - range.start..hi - range.start].iter_mut().zip(window) {
-                *ai += *wi;
+            Some((inv_mass, gravity)) => {
+                for ((ai, vi), &w) in a.iter_mut().zip(&v[range.clone()]).zip(&inv_mass[range]) {
+                    let f = -drag * *vi + *ai;
+                    *ai = if w > 0.0 { f * w + gravity } else { DVec3::ZERO };
+                }
             }
-        }
-        for (ai, vi) in a.iter_mut().zip(&v[range]) {
-            *ai = -drag * *vi + *ai;
         }
     }
 }

@@ -8,7 +8,7 @@
 use glam::DVec3;
 
 use super::ForceTotals;
-use crate::model::Spring;
+use crate::model::{Material, PackedSpring};
 
 #[cfg(target_arch = "x86_64")]
 mod avx;
@@ -22,8 +22,11 @@ pub(crate) const COINCIDENT_LEN2: f64 = f64::MIN_POSITIVE;
 /// What a spring pass reads: a run of the model's springs and the state they act in.
 #[derive(Clone, Copy)]
 pub(super) struct SpringInput<'a> {
-    /// The springs of this pass (all of them, or one worker's share).
-    pub springs: &'a [Spring],
+    /// The springs of this pass (all of them, or one worker's share), in the model's compact
+    /// form: ends and a row of `materials`.
+    pub springs: &'a [PackedSpring],
+    /// The model's table of spring constants (every row a spring of the pass names is in range).
+    pub materials: &'a [Material],
     /// The model's index of `springs[0]`, so the worst stretch is reported by model index.
     pub first_index: usize,
     /// Positions, m.
@@ -34,8 +37,7 @@ pub(super) struct SpringInput<'a> {
 
 /// The spring pass on the calling thread, with the active [`super::Kernel`]: four springs at a
 /// time with AVX (x86-64, chosen at run time) or wasm SIMD (chosen at compile time), one at a
-/// time otherwise. The force on particle `i` is added at `f.wrapping_add(i)`: `f` is the forces
-/// themselves, or a block's window shifted back by its first particle.
+/// time otherwise. The force on particle `i` is added at `f.wrapping_add(i)` (`f`: the forces).
 ///
 /// # Safety
 /// `f.wrapping_add(i)` must be valid for reads and writes, and touched by no other thread, for
@@ -119,9 +121,11 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
     /// # Safety
     /// The spring's ends must be in range for `x`, `v` and the pass's `f`.
     #[inline(always)]
-    unsafe fn add(&mut self, s: usize, sp: &Spring, x: &[DVec3], v: &[DVec3]) {
+    unsafe fn add(&mut self, s: usize, sp: &PackedSpring, materials: &[Material], x: &[DVec3], v: &[DVec3]) {
         let (a, b) = (sp.a as usize, sp.b as usize);
         debug_assert!(a < x.len() && b < x.len() && a != b);
+        debug_assert!((sp.material as usize) < materials.len());
+        let c = materials.get_unchecked(sp.material as usize);
         let d = *x.get_unchecked(a) - *x.get_unchecked(b);
         let dv = *v.get_unchecked(a) - *v.get_unchecked(b);
         let len2 = d.length_squared();
@@ -132,21 +136,21 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
         // direction).
         let inv_len2 = if len2 < COINCIDENT_LEN2 { 0.0 } else { 1.0 / len2 };
         let inv_len = len * inv_len2;
-        let stretch = len - sp.rest_length;
+        let stretch = len - c.rest_length;
         let dot = dv.dot(d);
         // On b: d/|d| · (ks (|d| − L) + kd (dv·d)/|d|), the damping term written
         // kd (dv·d)/|d|² so it does not wait for the square root.
-        let force = d * (sp.stiffness * stretch * inv_len + sp.damping * dot * inv_len2);
+        let force = d * (c.stiffness * stretch * inv_len + c.damping * dot * inv_len2);
         self.scatter.add(sp, force);
         if MEASURE {
             let m = &mut self.measure;
             let l = s % 4;
-            m.energy[l] += sp.stiffness * stretch * stretch; // twice the energy: halved at the end
+            m.energy[l] += c.stiffness * stretch * stretch; // twice the energy: halved at the end
             let rate = dot * inv_len; // d|d|/dt
-            m.damping_power[l] += sp.damping * rate * rate;
+            m.damping_power[l] += c.damping * rate * rate;
             // Compare by multiplication; divide only for a new maximum.
-            if sp.rest_length > 0.0 && len > m.max_stretch[l] * sp.rest_length {
-                m.max_stretch[l] = len / sp.rest_length;
+            if c.rest_length > 0.0 && len > m.max_stretch[l] * c.rest_length {
+                m.max_stretch[l] = len / c.rest_length;
                 m.max_spring[l] = s;
             }
         }
@@ -155,11 +159,12 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
     /// Springs `start..` of the pass one at a time (all of them in the scalar loop, the last
     /// fewer-than-four in the vector ones), then [`SpringPass::finish`].
     fn finish_from(mut self, start: usize, input: SpringInput<'_>, totals: &mut ForceTotals) {
-        let SpringInput { springs, x, v, .. } = input;
+        let SpringInput { springs, materials, x, v, .. } = input;
         for (s, sp) in springs.iter().enumerate().skip(start) {
-            // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`), and
-            // `x` and `v` have `model.len()` entries (asserted by `accelerations`).
-            unsafe { self.add(s, sp, x, v) };
+            // SAFETY: `Model` guarantees every spring's ends are in range (`check_spring`) and
+            // its row in the table, and `x` and `v` have `model.len()` entries (asserted by
+            // `accelerations`).
+            unsafe { self.add(s, sp, materials, x, v) };
         }
         self.finish(totals);
     }
@@ -189,7 +194,7 @@ impl<const MEASURE: bool> SpringPass<MEASURE> {
 
 /// Adds spring forces into `f`, keeping the running sum for the current first particle.
 struct Scatter {
-    /// Particle `i`'s force is at `f.wrapping_add(i)` (a window's base may lie before it).
+    /// Particle `i`'s force is at `f.wrapping_add(i)`.
     f: *mut DVec3,
     run_a: usize,
     /// Σ of the forces on `run_a` not yet stored.
@@ -202,7 +207,7 @@ impl Scatter {
     /// # Safety
     /// `sp.a` and `sp.b` must be in range for `f`.
     #[inline(always)]
-    unsafe fn add(&mut self, sp: &Spring, force: DVec3) {
+    unsafe fn add(&mut self, sp: &PackedSpring, force: DVec3) {
         let a = sp.a as usize;
         if a != self.run_a {
             *self.f.wrapping_add(self.run_a) += self.run_force;
@@ -226,17 +231,19 @@ impl Scatter {
 #[cfg(all(test, target_arch = "x86_64"))]
 mod kernel_tests {
     use super::*;
+    use crate::model::{Environment, Model, Spring};
     use proptest::prelude::*;
 
     fn run<const MEASURE: bool>(
-        springs: &[Spring],
+        model: &Model,
         x: &[DVec3],
         v: &[DVec3],
         vector: bool,
     ) -> (Vec<u64>, ForceTotals) {
         let mut f = vec![DVec3::ZERO; x.len()];
         let mut totals = ForceTotals::default();
-        let input = SpringInput { springs, first_index: 7, x, v };
+        let springs = model.springs();
+        let input = SpringInput { springs: springs.packed(), materials: springs.materials(), first_index: 7, x, v };
         if vector {
             assert!(std::arch::is_x86_feature_detected!("avx"));
             // SAFETY: the CPU has AVX (just checked).
@@ -274,12 +281,18 @@ mod kernel_tests {
                 Spring { a: a as u32, b: b as u32, rest_length: if zero == 0 { 0.0 } else { rest }, stiffness: ks, damping: kd }
             }).collect();
             if sorted { springs.sort_by_key(|s| s.a); }
-            let (fs, ts) = run::<true>(&springs, &x, &v, false);
-            let (fv, tv) = run::<true>(&springs, &x, &v, true);
+            // A few springs share their constants (rows of the model's table), as a lattice's do.
+            for k in (3..springs.len()).step_by(3) { let c = springs[k - 3]; springs[k] = Spring { a: springs[k].a, b: springs[k].b, ..c }; }
+            let mut model = Model::new(Environment::default()).unwrap();
+            for _ in 0..n { model.add_particle(1.0, false).unwrap(); }
+            for sp in &springs { model.add_spring(*sp).unwrap(); }
+            let model = &model;
+            let (fs, ts) = run::<true>(model, &x, &v, false);
+            let (fv, tv) = run::<true>(model, &x, &v, true);
             prop_assert_eq!(&fs, &fv);
             prop_assert_eq!(ts.to_bits(), tv.to_bits());
-            let (fs0, _) = run::<false>(&springs, &x, &v, false);
-            let (fv0, _) = run::<false>(&springs, &x, &v, true);
+            let (fs0, _) = run::<false>(model, &x, &v, false);
+            let (fv0, _) = run::<false>(model, &x, &v, true);
             prop_assert_eq!(&fs0, &fv0);
             prop_assert_eq!(&fs0, &fs);
         }

@@ -77,6 +77,34 @@ pub(crate) fn axpy_into(out: &mut [f64], y: &[f64], c: f64, k: &[f64]) {
     }
 }
 
+/// A vector that the workers of [`SecondOrder::for_chunks`] write, each only its own chunk.
+#[derive(Clone, Copy)]
+pub(crate) struct Chunked<'a> {
+    ptr: *mut f64,
+    len: usize,
+    _vector: std::marker::PhantomData<&'a mut [f64]>,
+}
+
+// SAFETY: workers write disjoint chunks (`Chunked::chunk`'s contract).
+unsafe impl Send for Chunked<'_> {}
+unsafe impl Sync for Chunked<'_> {}
+
+impl<'a> Chunked<'a> {
+    pub(crate) fn new(v: &'a mut [f64]) -> Self {
+        Chunked { ptr: v.as_mut_ptr(), len: v.len(), _vector: std::marker::PhantomData }
+    }
+
+    /// Elements `r` of the vector.
+    ///
+    /// # Safety
+    /// No other thread touches `r` while the slice lives (`for_chunks` gives each range once).
+    #[allow(clippy::mut_from_ref)]
+    pub(crate) unsafe fn chunk(&self, r: std::ops::Range<usize>) -> &mut [f64] {
+        assert!(r.start <= r.end && r.end <= self.len, "chunk out of range");
+        std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.len())
+    }
+}
+
 macro_rules! methods {
     ($( $variant:ident = $name:literal, order $order:literal, evals $evals:literal,
         stability $stability:literal, $module:ident :: $ty:ident, $summary:literal; )*) => {

@@ -38,7 +38,7 @@
 
 use super::position_based::{axis, constraints, move_ends, substeps};
 use super::{Integrator, Method, Ode, Start, StepReport, StepResult, Workspace};
-use crate::model::Spring;
+use crate::model::Springs;
 
 /// PBD with substeps. Stateless.
 #[derive(Clone, Copy, Debug, Default)]
@@ -66,7 +66,7 @@ impl Integrator for Pbd {
 }
 
 /// One Gauss–Seidel sweep of every spring, each moved a fraction `k` of the way to its rest length.
-fn project(springs: &[Spring], inv_mass: &[f64], k: f64, x: &mut [f64]) {
+fn project(springs: Springs<'_>, inv_mass: &[f64], k: f64, x: &mut [f64]) {
     for s in springs.iter().filter(|s| s.stiffness > 0.0) {
         let Some((wa, wb, n, c)) = axis(s, inv_mass, x) else { continue };
         move_ends(x, s, wa, wb, -k * c / (wa + wb), n);

@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use super::{DistanceConstraints, Method, Ode, StepControl, StepError, Workspace};
-use crate::model::Spring;
+use crate::model::{Spring, Springs};
 
 /// The point `i` of a flat coordinate array.
 #[inline]
@@ -25,7 +25,7 @@ pub(crate) fn constraints(
 /// Spring `s`'s ends' inverse masses, its unit axis `n = (x_a − x_b)/|…|` and its length error
 /// `C = |x_a − x_b| − L`; `None` when both ends are held or they coincide (no direction).
 #[inline]
-pub(crate) fn axis(s: &Spring, inv_mass: &[f64], x: &[f64]) -> Option<(f64, f64, DVec3, f64)> {
+pub(crate) fn axis(s: Spring, inv_mass: &[f64], x: &[f64]) -> Option<(f64, f64, DVec3, f64)> {
     let (ia, ib) = (s.a as usize, s.b as usize);
     let (wa, wb) = (inv_mass[ia], inv_mass[ib]);
     let d = point(x, ia) - point(x, ib);
@@ -35,7 +35,7 @@ pub(crate) fn axis(s: &Spring, inv_mass: &[f64], x: &[f64]) -> Option<(f64, f64,
 
 /// Moves the ends of spring `s` by `w_a Δ n` and `−w_b Δ n`.
 #[inline]
-pub(crate) fn move_ends(x: &mut [f64], s: &Spring, wa: f64, wb: f64, delta: f64, n: DVec3) {
+pub(crate) fn move_ends(x: &mut [f64], s: Spring, wa: f64, wb: f64, delta: f64, n: DVec3) {
     let (ia, ib) = (s.a as usize, s.b as usize);
     let (da, db) = (wa * delta * n, wb * delta * n);
     for k in 0..3 {
@@ -64,8 +64,8 @@ pub(crate) fn substeps(
     h: f64,
     control: &StepControl,
     ws: &mut Workspace,
-    mut sweep: impl FnMut(&[Spring], &[f64], f64, &mut [f64], &[f64], &mut [f64]),
-    mut last: impl FnMut(&[Spring], f64, &[f64], &[f64], &[f64]),
+    mut sweep: impl FnMut(Springs<'_>, &[f64], f64, &mut [f64], &[f64], &mut [f64]),
+    mut last: impl FnMut(Springs<'_>, f64, &[f64], &[f64], &[f64]),
 ) {
     let half = y.len() / 2;
     let n = control.substeps.max(1);

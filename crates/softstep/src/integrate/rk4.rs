@@ -8,7 +8,7 @@
 //!   axis at h·λ ≈ −2.785 and the imaginary axis at h·ω = 2√2 ≈ 2.828.
 //! - Force evaluations per step: 4 (the caller's `f0` is k₁).
 
-use super::{axpy_into, Integrator, Method, Ode, SecondOrder, Start, StepReport, StepResult, Workspace};
+use super::{axpy_into, Chunked, Integrator, Method, Ode, SecondOrder, Start, StepReport, StepResult, Workspace};
 
 /// Classical RK4. Stateless.
 #[derive(Clone, Copy, Debug, Default)]
@@ -21,16 +21,28 @@ impl Integrator for Rk4 {
         let Start { t, f0, h, .. } = at;
         let [tmp, k2, k3, k4] = ws.buffers::<4>(y.len());
         let k1 = f0;
-        if let Some(second) = sys.second_order() {
-            stages_second_order(second, t, y, k1, h, tmp, [k2, k3, k4]);
-        } else {
-            stages(sys, t, y, k1, h, tmp, [k2, k3, k4]);
-        }
         let c = h / 6.0;
-        for i in 0..y.len() {
-            y[i] += c * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        if let Some(second) = sys.second_order() {
+            stages_second_order(second, t, y, k1, h, tmp, [&mut *k2, &mut *k3, &mut *k4]);
+            let len = y.len();
+            let out = Chunked::new(y);
+            second.for_chunks(len, &|r| {
+                // SAFETY: `for_chunks` gives each range to one worker.
+                let y = unsafe { out.chunk(r.clone()) };
+                combine(y, c, [&k1[r.clone()], &k2[r.clone()], &k3[r.clone()], &k4[r]]);
+            });
+        } else {
+            stages(sys, t, y, k1, h, tmp, [&mut *k2, &mut *k3, &mut *k4]);
+            combine(y, c, [k1, k2, k3, k4]);
         }
         Ok(StepReport::fixed(h))
+    }
+}
+
+/// `y += c (k₁ + 2 (k₂ + k₃) + k₄)`, element by element.
+fn combine(y: &mut [f64], c: f64, [k1, k2, k3, k4]: [&[f64]; 4]) {
+    for i in 0..y.len() {
+        y[i] += c * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
     }
 }
 
@@ -48,7 +60,8 @@ fn stages(sys: &mut dyn Ode, t: f64, y: &[f64], k1: &[f64], h: f64, tmp: &mut [f
 /// The same stages for `x' = v, v' = a(t, x, v)` (y = [x, v]), without copying: a stage's
 /// velocity is its k's position part (`k_x = v_stage`), so it is written there directly and the
 /// accelerations are evaluated at (stage x, k_x). The same operations on the same values as
-/// [`stages`], so the same bits, with three fewer passes over the state.
+/// [`stages`], so the same bits, with three fewer passes over the state. The stage vectors are
+/// made on the system's workers ([`SecondOrder::for_chunks`]), element by element.
 fn stages_second_order(
     sys: &mut dyn SecondOrder,
     t: f64,
@@ -65,8 +78,14 @@ fn stages_second_order(
     // Stage i+1 sits at t + c and starts from y + c kᵢ.
     for (k, c) in k.into_iter().zip([0.5 * h, 0.5 * h, h]) {
         let (kx, kv) = k.split_at_mut(n);
-        axpy_into(xt, x, c, &prev[..n]);
-        axpy_into(kx, v, c, &prev[n..]);
+        let (xo, ko) = (Chunked::new(xt), Chunked::new(kx));
+        sys.for_chunks(n, &|r| {
+            let (px, pv) = (&prev[r.clone()], &prev[n + r.start..n + r.end]);
+            // SAFETY: `for_chunks` gives each range to one worker.
+            let (xr, kr) = unsafe { (xo.chunk(r.clone()), ko.chunk(r.clone())) };
+            axpy_into(xr, &x[r.clone()], c, px);
+            axpy_into(kr, &v[r], c, pv);
+        });
         sys.accel(t + c, xt, kx, kv);
         prev = k;
     }

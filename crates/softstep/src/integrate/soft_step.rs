@@ -52,7 +52,7 @@
 
 use super::position_based::{axis, constraints, move_ends, point};
 use super::{Integrator, Method, Ode, Start, StepReport, StepResult, Workspace};
-use crate::model::Spring;
+use crate::model::Springs;
 
 /// Box2D's soft step. Stateless between steps (the impulses live for one step).
 #[derive(Clone, Copy, Debug, Default)]
@@ -115,7 +115,7 @@ impl Integrator for SoftStep {
 /// Each spring's softness at the substep `hs` from its ks, kd and its ends' inverse masses (0
 /// for a spring between two held points, which is skipped).
 fn soften(
-    springs: &[Spring],
+    springs: Springs<'_>,
     inv_mass: &[f64],
     hs: f64,
     mass: &mut [f64],
@@ -137,7 +137,7 @@ fn soften(
 }
 
 /// Box2D's warm start: every spring's accumulated impulse, applied along its present axis.
-fn warm_start(springs: &[Spring], inv_mass: &[f64], x: &[f64], v: &mut [f64], lambda: &[f64]) {
+fn warm_start(springs: Springs<'_>, inv_mass: &[f64], x: &[f64], v: &mut [f64], lambda: &[f64]) {
     for (s, &l) in springs.iter().zip(lambda) {
         if l != 0.0 {
             if let Some((wa, wb, n, _)) = axis(s, inv_mass, x) {
@@ -149,7 +149,7 @@ fn warm_start(springs: &[Spring], inv_mass: &[f64], x: &[f64], v: &mut [f64], la
 
 /// One Gauss–Seidel sweep of the springs' soft constraints at the positions `x`.
 fn solve(
-    springs: &[Spring],
+    springs: Springs<'_>,
     inv_mass: &[f64],
     soft: &Softness<'_>,
     x: &[f64],

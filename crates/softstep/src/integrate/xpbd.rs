@@ -72,7 +72,7 @@ impl Integrator for Xpbd {
 
 /// One Gauss–Seidel sweep of every spring as a compliant, damped distance constraint.
 fn project(
-    springs: &[crate::model::Spring],
+    springs: crate::model::Springs<'_>,
     inv_mass: &[f64],
     hs: f64,
     x: &mut [f64],

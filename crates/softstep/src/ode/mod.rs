@@ -73,6 +73,13 @@ pub trait SecondOrder {
     fn constraints(&mut self) -> Option<&mut dyn DistanceConstraints> {
         None
     }
+    /// Runs `work` over `0..len` in chunks, each index in exactly one, on the system's worker
+    /// threads where it has them (the force evaluation's), and returns when all are done: for
+    /// an integrator's element-wise vector updates, which give the same bits on any number of
+    /// threads. The default: all of it on the calling thread.
+    fn for_chunks(&self, len: usize, work: &(dyn Fn(std::ops::Range<usize>) + Sync)) {
+        work(0..len)
+    }
 }
 
 /// A second-order system whose stiff forces are springs between points (three coordinates each
@@ -83,7 +90,7 @@ pub trait DistanceConstraints {
     /// The inverse mass of every point, 1/kg (0: held, never moves).
     fn inverse_masses(&self) -> &[f64];
     /// The springs, in the order they are projected.
-    fn springs(&self) -> &[crate::model::Spring];
+    fn springs(&self) -> crate::model::Springs<'_>;
     /// Writes the accelerations of everything but the springs (fields, drag, applied forces) at
     /// `(t, x, v)` into `a`, m/s² (0 for held points).
     fn external_accel(&mut self, t: f64, x: &[f64], v: &[f64], a: &mut [f64]);
@@ -364,6 +371,11 @@ impl Workspace {
     /// An empty workspace.
     pub fn new() -> Self {
         Workspace::default()
+    }
+
+    /// Bytes its buffers hold (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.buffers.iter().map(|b| b.capacity() * std::mem::size_of::<f64>()).sum()
     }
 
     /// `K` distinct buffers of length `dim` (contents unspecified). Allocates only when the pool

@@ -185,6 +185,11 @@ impl Solver {
         Ok(())
     }
 
+    /// Bytes of the integrator's workspace and the solver's buffers (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.ws.heap_bytes() + self.f0.capacity() * std::mem::size_of::<f64>()
+    }
+
     /// The integrator.
     pub fn integrator(&self) -> &dyn Integrator {
         self.integrator.as_ref()

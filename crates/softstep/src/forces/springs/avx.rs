@@ -15,7 +15,8 @@ use super::{ForceTotals, SpringInput, SpringPass, COINCIDENT_LEN2};
 /// - each spring's separation `d = x_a − x_b` and `dv = v_a − v_b` is taken as an (x, y) pair and
 ///   a z, and the four pairs are transposed into lanes `dx, dy, dz` (six shuffles per quad); when
 ///   the four share their first particle (the usual case) its coordinates are loaded once and
-///   broadcast; the spring constants come from one 4×4 transpose of the four 32-byte `Spring`s;
+///   broadcast; the spring constants come from the four springs' rows of the material table, an
+///   (L, ks) pair each, transposed like the separations, and a kd each;
 /// - the force law runs once for four springs: one `sqrt`, one division (the divider's throughput
 ///   bounds a scalar loop; IEEE 754 rounds both exactly, so lanes give the scalar bits), and no fused multiply–adds (they would round
 ///   differently from wasm); the division is `1/|d|²`, so it runs beside the square root instead
@@ -39,8 +40,9 @@ pub(super) unsafe fn spring_forces<const MEASURE: bool>(
     f: *mut DVec3,
     totals: &mut ForceTotals,
 ) {
-    let SpringInput { springs, x, v, .. } = input;
+    let SpringInput { springs, materials, x, v, .. } = input;
     let Some(mut pass) = SpringPass::<MEASURE>::new(input, f) else { return };
+    let mp = materials.as_ptr() as *const f64;
     let xp = x.as_ptr() as *const f64;
     let vp = v.as_ptr() as *const f64;
     let fp = pass.scatter.f as *mut f64;
@@ -48,8 +50,8 @@ pub(super) unsafe fn spring_forces<const MEASURE: bool>(
     // SAFETY (whole block): the caller guarantees AVX (this function's contract). `Model`
     // guarantees every spring's ends are in range (`check_spring`), `x`, `v` and `f` have
     // `model.len()` entries (asserted by `accelerations`), and `DVec3` is three packed f64, so
-    // particle `i`'s coordinates are `p[3i..3i + 3]`; a `Spring` is 32 bytes (`repr(C)`: the
-    // indices, then L, ks, kd), read here as four f64 of which the first is not used as a number.
+    // particle `i`'s coordinates are `p[3i..3i + 3]`; every spring's material row is in the
+    // table, and a `Material` is three f64 (`repr(C)`: L, ks, kd), row `m` at `mp[3m..3m + 3]`.
     unsafe {
         let zero = _mm256_setzero_pd();
         let one = _mm256_set1_pd(1.0);
@@ -74,15 +76,14 @@ pub(super) unsafe fn spring_forces<const MEASURE: bool>(
             let offsets = [offset(ends[0]), offset(ends[1]), offset(ends[2]), offset(ends[3])];
             let (dx, dy, dz) = separation(xp, shared, &offsets);
             let (dvx, dvy, dvz) = separation(vp, shared, &offsets);
-            // The constants: rows [ends, L, ks, kd] of the four springs, transposed.
-            let base = q.as_ptr() as *const f64;
-            let (s0, s1) = (_mm256_loadu_pd(base), _mm256_loadu_pd(base.add(4)));
-            let (s2, s3) = (_mm256_loadu_pd(base.add(8)), _mm256_loadu_pd(base.add(12)));
-            let (t0, t1) = (_mm256_unpacklo_pd(s0, s1), _mm256_unpackhi_pd(s0, s1)); // [e e|ks ks], [L L|kd kd]
-            let (t2, t3) = (_mm256_unpacklo_pd(s2, s3), _mm256_unpackhi_pd(s2, s3));
-            let rest = _mm256_permute2f128_pd(t1, t3, 0x20);
-            let kd = _mm256_permute2f128_pd(t1, t3, 0x31);
-            let ks = _mm256_permute2f128_pd(t0, t2, 0x31);
+            // The constants: the four springs' rows, (L, ks) pairs transposed, and the kd's.
+            let row = |k: usize| mp.add(3 * q[k].material as usize);
+            let rows = [row(0), row(1), row(2), row(3)];
+            let lo = _mm256_set_m128d(_mm_loadu_pd(rows[2]), _mm_loadu_pd(rows[0])); // [L0 ks0 | L2 ks2]
+            let hi = _mm256_set_m128d(_mm_loadu_pd(rows[3]), _mm_loadu_pd(rows[1])); // [L1 ks1 | L3 ks3]
+            let rest = _mm256_unpacklo_pd(lo, hi);
+            let ks = _mm256_unpackhi_pd(lo, hi);
+            let kd = _mm256_set_pd(*rows[3].add(2), *rows[2].add(2), *rows[1].add(2), *rows[0].add(2));
             // The force law (the scalar loop's `SpringPass::add`, lane by lane).
             let len2 = _mm256_add_pd(
                 _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),

@@ -5,7 +5,7 @@ use core::arch::wasm32::*;
 use glam::DVec3;
 
 use super::{ForceTotals, SpringInput, SpringPass, COINCIDENT_LEN2};
-use crate::model::Spring;
+use crate::model::{Material, PackedSpring as Spring};
 
 /// Adds every spring's force to `f`: the wasm counterpart of the AVX loop (`avx.rs`), with the
 /// same operations in the same order as [`super::spring_forces_scalar`], so the same bits.
@@ -13,7 +13,8 @@ use crate::model::Spring;
 /// wasm SIMD has two f64 lanes, so a quad of springs is two pairs, written out straight (no inner
 /// loop: V8 puts an interrupt check and spills on every loop back edge). For each pair:
 /// - the separations are taken as (x, y) pairs and a z, and shuffled into lanes `dx, dy, dz`;
-/// - the constants come from the two 32-byte `Spring`s as (ends, L) and (ks, kd) pairs;
+/// - the constants come from the two springs' rows of the material table, an (L, ks) pair and a
+///   kd each;
 /// - one `f64x2.sqrt` and one `f64x2.div` serve two springs (IEEE 754 rounds them exactly, as
 ///   the scalar instructions; wasm has no fused multiply–add, so nothing else rounds apart); the
 ///   division is `1/|d|²`, beside the square root rather than after it, as in the scalar loop;
@@ -33,10 +34,14 @@ pub(super) unsafe fn spring_forces<const MEASURE: bool>(
     f: *mut DVec3,
     totals: &mut ForceTotals,
 ) {
-    let SpringInput { springs, x, v, .. } = input;
+    let SpringInput { springs, materials, x, v, .. } = input;
     let Some(mut pass) = SpringPass::<MEASURE>::new(input, f) else { return };
-    let ptrs =
-        Ptrs { x: x.as_ptr() as *const f64, v: v.as_ptr() as *const f64, f: pass.scatter.f as *mut f64 };
+    let ptrs = Ptrs {
+        x: x.as_ptr() as *const f64,
+        v: v.as_ptr() as *const f64,
+        f: pass.scatter.f as *mut f64,
+        m: materials.as_ptr(),
+    };
     let mut quads = springs.chunks_exact(4);
     let mut run = Run { a: pass.scatter.run_a, xy: f64x2_splat(0.0), z: 0.0 };
     let mut lanes = [PairLanes::new(), PairLanes::new()];
@@ -76,6 +81,8 @@ struct Ptrs {
     x: *const f64,
     v: *const f64,
     f: *mut f64,
+    /// The material table (every spring's row in range).
+    m: *const Material,
 }
 
 /// The run sum of the scatter in registers: the first particle and the force on it not yet stored.
@@ -139,13 +146,14 @@ unsafe fn pair<const MEASURE: bool>(
     let inv = f64x2_mul(len, inv2);
     let (dvx, dvy, dvz) = separation(p.v, shared, a0, b0, a1, b1);
     let dot = f64x2_add(f64x2_add(f64x2_mul(dvx, dx), f64x2_mul(dvy, dy)), f64x2_mul(dvz, dz));
-    // The constants: a `Spring` is 32 bytes (`repr(C)`: the indices, then L, ks, kd), read as
-    // (indices, L) and (ks, kd) pairs.
-    let (c0, c1) = (s0 as *const Spring as *const f64, s1 as *const Spring as *const f64);
-    let rest = i64x2_shuffle::<1, 3>(load(c0), load(c1));
+    // The constants: each spring's row of the material table (`repr(C)`: L, ks, kd), read as an
+    // (L, ks) pair and a kd.
+    let row = |sp: &Spring| p.m.add(sp.material as usize) as *const f64;
+    let (c0, c1) = (row(s0), row(s1));
+    let (p0, p1) = (load(c0), load(c1));
+    let rest = i64x2_shuffle::<0, 2>(p0, p1);
     let stretch = f64x2_sub(len, rest);
-    let (k0, k1) = (load(c0.add(2)), load(c1.add(2)));
-    let (ks, kd) = (i64x2_shuffle::<0, 2>(k0, k1), i64x2_shuffle::<1, 3>(k0, k1));
+    let (ks, kd) = (i64x2_shuffle::<1, 3>(p0, p1), f64x2(*c0.add(2), *c1.add(2)));
     let m = f64x2_add(f64x2_mul(f64x2_mul(ks, stretch), inv), f64x2_mul(f64x2_mul(kd, dot), inv2));
     let (fx, fy, fz) = (f64x2_mul(dx, m), f64x2_mul(dy, m), f64x2_mul(dz, m));
     if MEASURE {
