@@ -9,6 +9,11 @@ busy with other work: the best run is the least disturbed one). It prints one li
 (N, threads) with the ratios, and appends one CSV row each to OUT (bench/results/README.md names
 the columns): machine, date, commit, the load, the scene, the figures, each program's peak RSS.
 
+Last it runs bench/stream.c, a STREAM-like copy and triad loop over arrays far larger than the
+caches, at every thread count: the machine's memory bandwidth, printed beside softstep's
+traffic at the largest size (the spring stream, 12 bytes a spring, and the particle arrays an
+evaluation sweeps: `PARTICLE_BYTES`).
+
 Environment: SIZES (default "10 20 40"), THREADS ("1 2"), ROUNDS (5), STEPS (steps at N = 20;
 other sizes scale it by (20/N)^3 so each run does about the same work, between 10 and 600 steps:
 the lattice falls 3 m to the floor in 0.78 s, and only a run that ends before softstep's walls
@@ -114,6 +119,25 @@ def machine():
     return f"{platform.node()} ({cpu}, {os.cpu_count()} cores)"
 
 
+# Bytes an RK4 force evaluation moves per particle besides the springs, the least it could: x and v
+# read (48), the forces cleared, scattered into and finished (72), a stage's two axpy's (144: read
+# y and k, write the stage, for x and v), and a quarter of the final combination (288 / 4: y read
+# and written, four k's read, for x and v).
+PARTICLE_BYTES = 48 + 72 + 144 + 72
+SPRING_BYTES = 12
+
+
+def stream(binary, threads, rounds):
+    """Best copy and triad GB/s of `rounds` runs of bench/stream.c at `threads` threads."""
+    runs = []
+    for _ in range(rounds):
+        out, _ = measured([binary, "128", "5"], dict(os.environ, OMP_NUM_THREADS=str(threads)))
+        words = out.split()
+        fields = {words[i]: words[i + 1] for i in range(len(words) - 1)}
+        runs.append((float(fields["copy_gb_per_s"]), float(fields["triad_gb_per_s"])))
+    return max(r[0] for r in runs), max(r[1] for r in runs)
+
+
 def best(runs):
     return max(runs, key=lambda r: r["evals"])
 
@@ -137,6 +161,10 @@ def main():
     c_bin, omp_bin = os.path.join(build, "ref_rk4"), os.path.join(build, "ref_rk4_omp")
     subprocess.run(["cc", "-O3", "-march=native", "-o", c_bin, ref, "-lm"], check=True)
     subprocess.run(["cc", "-O3", "-march=native", "-fopenmp", "-o", omp_bin, ref_omp, "-lm"], check=True)
+    stream_bin = os.path.join(build, "stream")
+    subprocess.run(["cc", "-O3", "-march=native", "-fopenmp", "-o", stream_bin,
+                    os.path.join(ROOT, "bench", "stream.c")], check=True)
+    largest = {}
 
     new_file = not os.path.exists(out_path) or os.path.getsize(out_path) == 0
     os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
@@ -179,6 +207,7 @@ def main():
                 }
                 writer.writerow(row)
                 f.flush()
+                largest[t] = (n, b["springs"], b["particles"], s["evals"])
                 one = best(runs[("ss", threads[0])])["evals"]
                 print(f"lattice-{n:<3} {b['springs']:>9} springs  {t} thread{'s' if t > 1 else ' '}  "
                       f"softstep {s['evals']:.3e}/s  C {c['evals']:.3e}  OpenMP C ({t}) {o['evals']:.3e}  "
@@ -187,6 +216,14 @@ def main():
                       f"{s['rss'] / b['springs']:.0f} B/spring  load {load}"
                       + ("" if same else "  CHECKSUM DIFFERS FROM C"))
     print(f"rows appended to {out_path} (best of {rounds} each, RK4 at 1 ms, alternating)")
+    for t in threads:
+        copy, triad = stream(stream_bin, t, rounds)
+        n, springs, particles, evals = largest[t]
+        spring_stream = evals * SPRING_BYTES / 1e9
+        total = evals * (SPRING_BYTES + PARTICLE_BYTES * particles / springs) / 1e9
+        print(f"memory bandwidth, {t} thread{'s' if t > 1 else ' '}: STREAM-like copy {copy:.2f} GB/s, "
+              f"triad {triad:.2f} GB/s; softstep at lattice-{n}: spring stream {spring_stream:.2f} GB/s, "
+              f"with the particle arrays {total:.2f} GB/s ({total / triad:.0%} of triad), load {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":
