@@ -368,9 +368,8 @@ impl SpringBlocks {
         // Greedy colouring: each block takes the first colour none of whose blocks it overlaps.
         let mut colour_of: Vec<Vec<usize>> = Vec::new();
         for (k, b) in blocks.iter().enumerate() {
-            let free = colour_of
-                .iter()
-                .position(|c| c.iter().all(|&j| blocks[j].hi < b.lo || b.hi < blocks[j].lo));
+            let free =
+                colour_of.iter().position(|c| c.iter().all(|&j| blocks[j].hi < b.lo || b.hi < blocks[j].lo));
             match free {
                 Some(c) => colour_of[c].push(k),
                 None => colour_of.push(vec![k]),
@@ -735,7 +734,9 @@ mod tests {
                 assert_eq!(b.start, next, "{name}: blocks must follow one another");
                 next = b.end;
                 for s in &m.springs[b.start..b.end] {
-                    assert!((b.lo..=b.hi).contains(&(s.a as usize)) && (b.lo..=b.hi).contains(&(s.b as usize)));
+                    assert!(
+                        (b.lo..=b.hi).contains(&(s.a as usize)) && (b.lo..=b.hi).contains(&(s.b as usize))
+                    );
                 }
             }
             assert_eq!(next, m.springs.len(), "{name}: every spring in a block");
@@ -764,7 +765,10 @@ mod tests {
         assert_eq!(m.spring_constant_rows(), 4);
         let scene = crate::presets::preset("lattice-6").unwrap();
         for (s, d) in m.springs().iter().zip(&scene.springs) {
-            assert_eq!((s.a, s.b, s.stiffness, s.damping, Some(s.rest_length)), (d.a, d.b, d.stiffness, d.damping, d.rest_length));
+            assert_eq!(
+                (s.a, s.b, s.stiffness, s.damping, Some(s.rest_length)),
+                (d.a, d.b, d.stiffness, d.damping, d.rest_length)
+            );
         }
         let mut edited = m.clone();
         edited.set_spring(3, Spring { rest_length: 0.7, ..m.springs().get(3) }).unwrap();

@@ -9,8 +9,8 @@ use std::ops::RangeInclusive;
 use crate::integrate::Method;
 use crate::model::Spring;
 use crate::scene::{EnvironmentDef, ParticleDef, Scene, SceneError, SimulationDef, SpringDef, FORMAT};
-use crate::world::World;
 use crate::surface::lattice_faces;
+use crate::world::World;
 
 /// A preset's name (with `N` for the sized ones) and what it is.
 pub const PRESETS: &[(&str, &str)] = &[
@@ -332,7 +332,8 @@ fn cube_particles(n: usize, spacing: f64, origin: [f64; 3], mass: f64) -> Vec<Pa
 /// lengths of the unsheared lattice.
 fn cube_springs(n: usize, spacing: f64, ks: f64, kd: f64, sink: &mut dyn FnMut(SpringDef)) {
     let id = |i: usize, j: usize, k: usize| (i * n + j) * n + k;
-    let mut add = |a: usize, b: usize, rest: f64| sink(SpringDef { rest_length: Some(rest), ..spring(a, b, ks, kd) });
+    let mut add =
+        |a: usize, b: usize, rest: f64| sink(SpringDef { rest_length: Some(rest), ..spring(a, b, ks, kd) });
     let inside = |c: i64| (0..n as i64).contains(&c);
     for i in 0..n {
         for j in 0..n {

@@ -282,7 +282,10 @@ impl World {
         let s = &self.scratch;
         let mut parts = self.model.heap_bytes();
         parts.push(("state", self.state.y().len() * std::mem::size_of::<f64>()));
-        parts.push(("step scratch (start state, its derivative)", f64s(&s.f0) + f64s(&s.y0) + s.free.capacity()));
+        parts.push((
+            "step scratch (start state, its derivative)",
+            f64s(&s.f0) + f64s(&s.y0) + s.free.capacity(),
+        ));
         parts.push(("integrator workspace", self.solver.heap_bytes()));
         parts
     }

@@ -33,7 +33,8 @@ fn edits() -> Vec<Edit> {
         ("rest lengths ×1.5", |w| {
             w.edit_model(|m| {
                 for s in 0..m.springs().len() {
-                    let spring = Spring { rest_length: 1.5 * m.springs().get(s).rest_length, ..m.springs().get(s) };
+                    let spring =
+                        Spring { rest_length: 1.5 * m.springs().get(s).rest_length, ..m.springs().get(s) };
                     m.set_spring(s, spring).unwrap();
                 }
             })
@@ -47,7 +48,8 @@ fn edits() -> Vec<Edit> {
         }),
         ("spring added", |w| {
             let x = w.state().x();
-            let spring = Spring { a: 0, b: 6, rest_length: x[0].distance(x[6]), ..w.model().springs().get(0) };
+            let spring =
+                Spring { a: 0, b: 6, rest_length: x[0].distance(x[6]), ..w.model().springs().get(0) };
             w.edit_model(|m| m.add_spring(spring)).unwrap();
         }),
         ("spring removed", |w| {

@@ -121,7 +121,9 @@ pub fn accelerations_with<const MEASURE: bool>(
     let applied = (!ext.user_particles.is_empty() && ext.user_force != DVec3::ZERO) || ext.mouse.is_some();
     match parallel {
         Some(p) => p.spring_and_drag_forces::<MEASURE>(model, x, v, a, !applied, &mut totals),
-        None => ParallelForces::single().spring_and_drag_forces::<MEASURE>(model, x, v, a, !applied, &mut totals),
+        None => {
+            ParallelForces::single().spring_and_drag_forces::<MEASURE>(model, x, v, a, !applied, &mut totals)
+        }
     }
     if MEASURE {
         totals.drag_power = drag_power(model, v);

@@ -73,7 +73,6 @@ impl ParallelForces {
         self.workers
     }
 
-
     /// Every spring's force and the drag into `a` (whose old contents are ignored), and with
     /// `MEASURE` the springs' measurements into `totals`. With `accelerations` (when no applied
     /// force comes between) the forces are turned into accelerations in the same pass over the
@@ -145,7 +144,12 @@ impl ParallelForces {
     /// alone when there is one worker or one chunk. For element-wise vector updates: an element
     /// is computed the same way whichever thread takes it, so every thread count gives the same
     /// bits.
-    pub(crate) fn for_chunks(&self, len: usize, chunk: usize, work: &(dyn Fn(std::ops::Range<usize>) + Sync)) {
+    pub(crate) fn for_chunks(
+        &self,
+        len: usize,
+        chunk: usize,
+        work: &(dyn Fn(std::ops::Range<usize>) + Sync),
+    ) {
         let chunk = chunk.max(1);
         if self.workers == 1 || len <= chunk {
             work(0..len);

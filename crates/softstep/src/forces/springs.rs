@@ -243,7 +243,8 @@ mod kernel_tests {
         let mut f = vec![DVec3::ZERO; x.len()];
         let mut totals = ForceTotals::default();
         let springs = model.springs();
-        let input = SpringInput { springs: springs.packed(), materials: springs.materials(), first_index: 7, x, v };
+        let input =
+            SpringInput { springs: springs.packed(), materials: springs.materials(), first_index: 7, x, v };
         if vector {
             assert!(std::arch::is_x86_feature_detected!("avx"));
             // SAFETY: the CPU has AVX (just checked).

@@ -8,7 +8,9 @@
 //!   axis at h·λ ≈ −2.785 and the imaginary axis at h·ω = 2√2 ≈ 2.828.
 //! - Force evaluations per step: 4 (the caller's `f0` is k₁).
 
-use super::{axpy_into, Chunked, Integrator, Method, Ode, SecondOrder, Start, StepReport, StepResult, Workspace};
+use super::{
+    axpy_into, Chunked, Integrator, Method, Ode, SecondOrder, Start, StepReport, StepResult, Workspace,
+};
 
 /// Classical RK4. Stateless.
 #[derive(Clone, Copy, Debug, Default)]
