@@ -281,7 +281,7 @@ impl World {
         let f64s = |v: &Vec<f64>| v.capacity() * std::mem::size_of::<f64>();
         let s = &self.scratch;
         let mut parts = self.model.heap_bytes();
-        parts.push(("state", self.state.y().len() * std::mem::size_of::<f64>()));
+        parts.push(("state", std::mem::size_of_val(self.state.y())));
         parts.push((
             "step scratch (start state, its derivative)",
             f64s(&s.f0) + f64s(&s.y0) + s.free.capacity(),

@@ -102,9 +102,10 @@ impl ParallelForces {
         for c in 0..sb.colours.len() - 1 {
             let these = &sb.by_colour[sb.colours[c]..sb.colours[c + 1]];
             let next = AtomicUsize::new(0);
-            let phase = || loop {
-                let Some(&k) = these.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
-                unsafe { shared.block::<MEASURE>(k, &blocks[k], springs, x, v) };
+            let phase = || {
+                while let Some(&k) = these.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    unsafe { shared.block::<MEASURE>(k, &blocks[k], springs, x, v) };
+                }
             };
             if these.len() == 1 {
                 phase();
