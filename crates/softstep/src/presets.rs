@@ -583,3 +583,27 @@ fn drag() -> Scene {
     };
     scene("drag", particles, vec![], environment, simulation)
 }
+
+/// [`world`] builds a lattice straight into its model without the scene's copy of its springs:
+/// the same model, state and settings as the scene's world, so the same bits step by step.
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lattice_built_straight_into_its_world_is_the_scene_s_world() {
+        for name in ["lattice-4", "lattice-12"] {
+            let mut direct = world(name).unwrap().unwrap();
+            let mut scene = preset(name).unwrap().world(name).unwrap();
+            assert!(direct.model() == scene.model(), "{name}: models differ");
+            assert_eq!(direct.settings(), scene.settings(), "{name}");
+            for _ in 0..20 {
+                direct.step_once().unwrap();
+                scene.step_once().unwrap();
+            }
+            assert_eq!(direct.state().hash_bits(), scene.state().hash_bits(), "{name}: other bits");
+        }
+        assert!(world("lattice-65").is_none() && world("nothing").is_none());
+        assert!(world("box-good").unwrap().is_ok(), "other presets go through their scene");
+    }
+}
