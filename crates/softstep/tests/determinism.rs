@@ -75,7 +75,7 @@ const PLATFORM_DEPENDENT: &[&str] = &[
 fn no_platform_dependent_maths_enters_a_step() {
     let src = concat!(env!("CARGO_MANIFEST_DIR"), "/src");
     let mut files = vec![format!("{src}/world.rs"), format!("{src}/collide.rs"), format!("{src}/energy.rs")];
-    for dir in ["integrate", "ode", "forces", "forces/springs"] {
+    for dir in ["integrate", "integrate/radau5", "ode", "forces", "forces/springs"] {
         for entry in std::fs::read_dir(format!("{src}/{dir}")).expect("source folder") {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "rs") {

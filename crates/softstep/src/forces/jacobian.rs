@@ -23,6 +23,7 @@ use glam::DVec3;
 
 use super::{ExternalForces, COINCIDENT_LEN2};
 use crate::integrate::JacobianMode;
+use crate::ode::PairBlocks;
 use crate::model::Model;
 
 /// `out = α ∂F/∂x u + β ∂F/∂v u` at positions `x`, velocities `v` (all one `DVec3` per
@@ -134,6 +135,62 @@ pub fn diagonal(
         // The a–a and b–b blocks both equal B.
         out[ia] += b;
         out[ib] += b;
+    }
+}
+
+/// The exact ([`JacobianMode::Exact`]) Jacobians as pairwise blocks (one pair per spring, in the
+/// model's order; see [`PairBlocks`]) at positions `x` and velocities `v`: each spring's `Xₖ` is
+/// `−ks [n nᵀ + c (I − n nᵀ)] − (kd / l) [n dvᵀ + (dv·n)(I − 2 n nᵀ)]` and its `Vₖ` is
+/// `−kd n nᵀ` (the blocks [`apply`] multiplies by; zero for coincident ends), drag's `−drag` goes
+/// to every coordinate's `diag_v` and the mouse spring's `−ks_m` to its particles' `diag_x`.
+/// Allocates only when `out` is smaller than the model.
+pub fn pair_blocks(model: &Model, ext: &ExternalForces, x: &[DVec3], v: &[DVec3], out: &mut PairBlocks) {
+    let n = model.len();
+    assert!(x.len() == n && v.len() == n, "sizes differ");
+    let springs = model.springs();
+    out.pairs.resize(springs.len(), [0, 0]);
+    out.dx.resize(springs.len(), [0.0; 9]);
+    out.dv.resize(springs.len(), [0.0; 9]);
+    out.diag_x.resize(3 * n, 0.0);
+    out.diag_v.resize(3 * n, 0.0);
+    out.diag_x.fill(0.0);
+    out.diag_v.fill(-model.env().drag);
+    if let Some(mouse) = &ext.mouse {
+        for &i in &mouse.particles {
+            if let Some(d) = out.diag_x.get_mut(3 * i as usize..3 * i as usize + 3) {
+                for di in d {
+                    *di -= mouse.stiffness;
+                }
+            }
+        }
+    }
+    for (k, sp) in springs.iter().enumerate() {
+        let (ia, ib) = (sp.a as usize, sp.b as usize);
+        out.pairs[k] = [sp.a, sp.b];
+        let (bx, bv) = (&mut out.dx[k], &mut out.dv[k]);
+        let d = x[ia] - x[ib];
+        let len2 = d.length_squared();
+        if len2 < COINCIDENT_LEN2 {
+            bx.fill(0.0);
+            bv.fill(0.0);
+            continue;
+        }
+        let len = len2.sqrt();
+        let nn = (d / len).to_array();
+        let dv = (v[ia] - v[ib]).to_array();
+        let r = dv[0] * nn[0] + dv[1] * nn[1] + dv[2] * nn[2];
+        let c = 1.0 - sp.rest_length / len;
+        let kd_l = sp.damping / len;
+        for i in 0..3 {
+            for j in 0..3 {
+                let delta = if i == j { 1.0 } else { 0.0 };
+                let nij = nn[i] * nn[j];
+                let elastic = -sp.stiffness * (nij + c * (delta - nij));
+                let damp_x = -kd_l * (nn[i] * dv[j] + r * (delta - 2.0 * nij));
+                bx[3 * i + j] = elastic + damp_x;
+                bv[3 * i + j] = -sp.damping * nij;
+            }
+        }
     }
 }
 

@@ -29,16 +29,24 @@
 //!   often here on the stiff test problems (`scripts/bench-stiff.py`).
 //! - Dense output: the collocation polynomial through `y₀, y₀ + Z₁, y₀ + Z₂, y₀ + Z₃`
 //!   (RADAU5's `CONTR5`), order 3 uniformly; it also gives the next step's starting guess.
-//! - The Jacobian: the system's own ([`Ode::dense_jacobian`]); else, for a second-order system
-//!   with force Jacobians ([`crate::ode::ForceJacobian`], the particle world), assembled from
-//!   their exact products, `J = [[0, I], [M⁻¹ ∂F/∂x, M⁻¹ ∂F/∂v]]`; else forward differences
-//!   (dim extra evaluations, counted with the others). The linear algebra is dense (`nalgebra`'s
-//!   partial-pivoting LU), so the state may have at most [`DENSE_LIMIT`] components: larger
-//!   systems end with [`StepError::TooLarge`]. A factorisation allocates its permutation; the
-//!   Newton iterations and solves allocate nothing.
+//! - The linear algebra (`radau5/dense.rs`, `radau5/sparse.rs`), chosen at the first Jacobian:
+//!   - a second-order system whose forces are pairwise between points
+//!     ([`crate::ode::ForceJacobian::pair_blocks`]: the particle world's springs) eliminates the
+//!     position block, `(σ² I − σ D − K) V = σ bᵥ + K bₓ`, `X = (bₓ + V)/σ` with
+//!     `K = M⁻¹ ∂F/∂x`, `D = M⁻¹ ∂F/∂v` and σ the real or complex shift, and factorises these
+//!     velocity-sized systems with faer's simplicial sparse LU (the pattern and its fill-reducing
+//!     order kept while the springs stay the same) — any size (cloth-64's 24,576 components);
+//!   - any other system gets a dense Jacobian — its own ([`Ode::dense_jacobian`]); else, for a
+//!     second-order system with force Jacobians ([`crate::ode::ForceJacobian`]), assembled from
+//!     their exact products, `J = [[0, I], [M⁻¹ ∂F/∂x, M⁻¹ ∂F/∂v]]`; else forward differences
+//!     (dim extra evaluations, counted with the others) — and `nalgebra`'s dense
+//!     partial-pivoting LU, so the state may have at most [`DENSE_LIMIT`] components: larger
+//!     systems end with [`StepError::TooLarge`].
+//!
+//!   A factorisation allocates; the Newton iterations and solves allocate nothing.
 //! - Cost per step: 3 evaluations per Newton iteration, plus the driver's `f0`; per Jacobian, one
 //!   evaluation per component when differenced; per factorisation `≈ (2/3) n³ + 4 · (2/3) n³`
-//!   flops (real and complex LU).
+//!   flops (real and complex LU) when dense, the LU's fill when sparse.
 //! - Counts: Newton iterations in [`StepReport::solver_iterations`], Jacobians and
 //!   factorisations (the real and the complex matrix each count one) in
 //!   [`StepReport::jacobians`], [`StepReport::factorizations`]. A Newton failure at the smallest
@@ -51,13 +59,14 @@
 // Numerical loops index several arrays of one length in step.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{Complex, DMatrix, DVectorViewMut, Dyn, LU};
+mod dense;
+mod sparse;
 
 use super::{Integrator, Method, Ode, Start, StepError, StepReport, StepResult, Workspace};
 use crate::ode::control::{first_trial, initial_step, pow, StepControl};
 use crate::ode::MinStepPolicy;
 
-/// Largest state dimension radau5 factorises densely (a particle world of 100 particles): a
+/// Largest state dimension radau5 factorises densely (systems without pair blocks): a
 /// real and a complex LU of this size cost about 7 · 10⁸ flops (~0.4 s natively), and a world that
 /// lands refactorises often (jello-5, 750 components, took 127 s for 1 s of simulation).
 pub const DENSE_LIMIT: usize = 600;
@@ -105,21 +114,18 @@ const NEWTON_FIXED_STEP: u32 = 30;
 
 /// The Radau IIA (order 5) integrator: its Jacobian, factorisations, controller history and
 /// collocation polynomial persist between steps.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Radau5 {
-    jac: DMatrix<f64>,
+    /// The Jacobian and its factorisations, dense or sparse (chosen at the first Jacobian).
+    linear: Linear,
     /// The Jacobian holds a value (of this or an earlier step's start).
     have_jac: bool,
     /// The Jacobian was evaluated at the current step's start (RADAU5's CALJAC).
     jac_current: bool,
     /// The last step asked for a new Jacobian at the next start (Θ was large).
     want_jac: bool,
-    lu_real: Option<LU<f64, Dyn, Dyn>>,
-    lu_complex: Option<LU<Complex<f64>, Dyn, Dyn>>,
     /// The h the factorisations are for (0: none).
     lu_h: f64,
-    /// Complex right-hand side / solution buffer.
-    cbuf: Vec<Complex<f64>>,
     /// The collocation polynomial of the last accepted step (4 × dim), its end and length.
     cont: Vec<f64>,
     t_sol: f64,
@@ -144,14 +150,11 @@ pub struct Radau5 {
 impl Default for Radau5 {
     fn default() -> Self {
         Radau5 {
-            jac: DMatrix::zeros(0, 0),
+            linear: Linear::Unknown,
             have_jac: false,
             jac_current: false,
             want_jac: true,
-            lu_real: None,
-            lu_complex: None,
             lu_h: 0.0,
-            cbuf: Vec::new(),
             cont: Vec::new(),
             t_sol: 0.0,
             h_sol: 0.0,
@@ -181,6 +184,18 @@ fn scaled_rms(v: &[f64], scal: &[f64]) -> f64 {
     (s / v.len().max(1) as f64).sqrt()
 }
 
+/// Where the Jacobian and the factorisations live.
+#[derive(Debug, Default)]
+enum Linear {
+    /// No Jacobian evaluated yet: the first one chooses.
+    #[default]
+    Unknown,
+    /// The whole state's dense matrices (generic systems).
+    Dense(Box<dense::DenseLu>),
+    /// The velocity-sized sparse systems of a second-order system of pairwise forces.
+    Sparse(Box<sparse::SecondOrderLu>),
+}
+
 /// Newton's outcome: converged after `newt` iterations, or abandoned, with the factor to shrink h.
 enum Newton {
     Converged(u32),
@@ -188,7 +203,9 @@ enum Newton {
 }
 
 impl Radau5 {
-    /// Evaluates the Jacobian at `(t, y)` (`f0 = f(t, y)`), from the best source the system has.
+    /// Evaluates the Jacobian at `(t, y)` (`f0 = f(t, y)`): the sparse second-order form when
+    /// the system offers pair blocks ([`crate::ode::ForceJacobian::pair_blocks`]), else the
+    /// dense one (at most [`DENSE_LIMIT`] components).
     fn evaluate_jacobian(
         &mut self,
         sys: &mut dyn Ode,
@@ -196,89 +213,66 @@ impl Radau5 {
         y: &[f64],
         f0: &[f64],
         ws: &mut [&mut [f64]; 2],
-    ) {
+    ) -> Result<(), StepError> {
         let n = y.len();
-        let jac = self.jac.as_mut_slice();
         self.have_jac = true;
         self.jac_current = true;
         // A new Jacobian needs new factorisations.
         self.lu_h = 0.0;
-        if sys.dense_jacobian(t, y, jac) {
-            return;
-        }
-        let [yd, fd] = ws;
-        if let Some(jf) = sys.second_order().and_then(|so| so.jacobian()) {
-            // J = [[0, I], [W ∂F/∂x, W ∂F/∂v]], W the inverse masses; column k of ∂F/∂x (∂F/∂v)
-            // is the product with the k-th unit vector.
-            let m = n / 2;
-            let (x, v) = y.split_at(m);
-            let (w, rest) = yd.split_at_mut(m);
-            let (u, _) = rest.split_at_mut(m);
-            let (out, _) = fd.split_at_mut(m);
-            jf.inverse_mass(w);
-            jac.fill(0.0);
-            u.fill(0.0);
-            for k in 0..m {
-                jac[k + (m + k) * n] = 1.0;
-                u[k] = 1.0;
-                for (part, (alpha, beta)) in [(0, (1.0, 0.0)), (m, (0.0, 1.0))] {
-                    jf.apply(t, x, v, u, alpha, beta, crate::ode::JacobianMode::Exact, out);
-                    let col = &mut jac[(part + k) * n..(part + k + 1) * n];
-                    for i in 0..m {
-                        col[m + i] = w[i] * out[i];
-                    }
+        if !matches!(self.linear, Linear::Dense(_)) {
+            if let Some(jf) = sys.second_order().and_then(|so| so.jacobian()) {
+                if !matches!(self.linear, Linear::Sparse(_)) {
+                    self.linear = Linear::Sparse(Box::default());
                 }
-                u[k] = 0.0;
+                let Linear::Sparse(lu) = &mut self.linear else { unreachable!("set above") };
+                if lu.evaluate(jf, t, y) {
+                    return Ok(());
+                }
             }
-            return;
-        }
-        // Forward differences, RADAU5's increment √(u · max(1e-5, |yⱼ|)).
-        yd.copy_from_slice(y);
-        for j in 0..n {
-            let delta = (UROUND * y[j].abs().max(1e-5)).sqrt();
-            yd[j] = y[j] + delta;
-            sys.rhs(t, yd, fd);
-            yd[j] = y[j];
-            for i in 0..n {
-                jac[i + j * n] = (fd[i] - f0[i]) / delta;
+            if n > DENSE_LIMIT {
+                self.have_jac = false;
+                return Err(StepError::TooLarge {
+                    method: Method::Radau5.name(),
+                    dim: n,
+                    limit: DENSE_LIMIT,
+                    particles: DENSE_LIMIT / 6,
+                });
             }
+            self.linear = Linear::Dense(Box::new(dense::DenseLu::new(n)));
         }
+        let Linear::Dense(lu) = &mut self.linear else { unreachable!("dense here") };
+        lu.evaluate(sys, t, y, f0, ws);
+        Ok(())
     }
 
-    /// Factorises `γ/h − J` and `(α − iβ)/h − J` (reusing the matrices' storage). False when
-    /// either is singular.
+    /// Factorises `γ/h − J` and `(α − iβ)/h − J` for the Jacobian held. False when either is
+    /// singular.
     fn factorise(&mut self, h: f64) -> bool {
-        let n = self.jac.nrows();
-        let mut real = match self.lu_real.take() {
-            Some(lu) => lu.l_unpack(),
-            None => DMatrix::zeros(n, n),
+        let ok = match &mut self.linear {
+            Linear::Dense(lu) => lu.factorise(GAMMA, ALPHA, BETA, h),
+            Linear::Sparse(lu) => lu.factorise(GAMMA, ALPHA, BETA, h),
+            Linear::Unknown => unreachable!("a Jacobian before a factorisation"),
         };
-        let mut complex = match self.lu_complex.take() {
-            Some(lu) => lu.l_unpack(),
-            None => DMatrix::zeros(n, n),
-        };
-        let (g, s) = (GAMMA / h, Complex::new(ALPHA / h, -BETA / h));
-        for ((r, c), &j) in real.iter_mut().zip(complex.iter_mut()).zip(self.jac.iter()) {
-            *r = -j;
-            *c = Complex::new(-j, 0.0);
-        }
-        for i in 0..n {
-            real[(i, i)] += g;
-            complex[(i, i)] += s;
-        }
-        let (lr, lc) = (LU::new(real), LU::new(complex));
-        let ok = lr.is_invertible() && lc.is_invertible();
-        self.lu_real = Some(lr);
-        self.lu_complex = Some(lc);
         self.lu_h = if ok { h } else { 0.0 };
         ok
     }
 
     /// Solves `(γ/h − J) x = b` in place.
-    fn solve_real(&self, b: &mut [f64]) {
-        let n = b.len();
-        let lu = self.lu_real.as_ref().expect("factorised before solving");
-        lu.solve_mut(&mut DVectorViewMut::from_slice(b, n));
+    fn solve_real(&mut self, b: &mut [f64]) {
+        match &mut self.linear {
+            Linear::Dense(lu) => lu.solve_real(b),
+            Linear::Sparse(lu) => lu.solve_real(b),
+            Linear::Unknown => unreachable!("factorised before solving"),
+        }
+    }
+
+    /// Solves `((α − iβ)/h − J) w = b` in place, `b = re + i·im`.
+    fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
+        match &mut self.linear {
+            Linear::Dense(lu) => lu.solve_complex(re, im),
+            Linear::Sparse(lu) => lu.solve_complex(re, im),
+            Linear::Unknown => unreachable!("factorised before solving"),
+        }
     }
 
     /// One step's simplified Newton iteration from the starting guess in `z` (with `w = T⁻¹ z`).
@@ -327,15 +321,12 @@ impl Radau5 {
                 let im = TI[2][0] * a1 + TI[2][1] * a2 + TI[2][2] * a3;
                 // (α − iβ)/h · (w₂ + i w₃)
                 let (wr, wi) = (w[1][i], w[2][i]);
-                self.cbuf[i] = Complex::new(re - (ar * wr + ai * wi), im - (ar * wi - ai * wr));
+                z[1][i] = re - (ar * wr + ai * wi);
+                z[2][i] = im - (ar * wi - ai * wr);
             }
             self.solve_real(z[0]);
-            let lu = self.lu_complex.as_ref().expect("factorised before solving");
-            lu.solve_mut(&mut DVectorViewMut::from_slice(&mut self.cbuf, n));
-            for i in 0..n {
-                z[1][i] = self.cbuf[i].re;
-                z[2][i] = self.cbuf[i].im;
-            }
+            let [_, z2, z3] = &mut *z;
+            self.solve_complex(z2, z3);
             newt += 1;
             let mut s = 0.0;
             for k in 0..3 {
@@ -399,18 +390,8 @@ impl Integrator for Radau5 {
     fn step(&mut self, sys: &mut dyn Ode, y: &mut [f64], at: Start<'_>, ws: &mut Workspace) -> StepResult {
         let Start { t, f0, h, control } = at;
         let n = y.len();
-        if n > DENSE_LIMIT {
-            return Err(StepError::TooLarge {
-                method: Method::Radau5.name(),
-                dim: n,
-                limit: DENSE_LIMIT,
-                particles: DENSE_LIMIT / 6,
-            });
-        }
-        if self.jac.nrows() != n {
+        if self.cont.len() != 4 * n {
             *self = Radau5 { dense: self.dense, ..Radau5::default() };
-            self.jac = DMatrix::zeros(n, n);
-            self.cbuf = vec![Complex::new(0.0, 0.0); n];
             self.cont = vec![0.0; 4 * n];
         }
         // Without error control the formula itself is under study: Newton iterates to round-off.
@@ -432,7 +413,7 @@ impl Integrator for Radau5 {
         let mut report = StepReport::fixed(h_try);
         self.jac_current = false;
         if self.want_jac || !self.have_jac {
-            self.evaluate_jacobian(sys, t, y, f0, &mut [ytmp, ftmp]);
+            self.evaluate_jacobian(sys, t, y, f0, &mut [ytmp, ftmp])?;
             report.jacobians += 1;
             self.want_jac = false;
         }
@@ -497,7 +478,7 @@ impl Integrator for Radau5 {
                     report.rejected += 1;
                     self.rejected_last = true;
                     if !self.jac_current {
-                        self.evaluate_jacobian(sys, t, y, f0, &mut [ytmp, ftmp]);
+                        self.evaluate_jacobian(sys, t, y, f0, &mut [ytmp, ftmp])?;
                         report.jacobians += 1;
                     }
                     continue;
@@ -577,17 +558,18 @@ impl Integrator for Radau5 {
             report.rejected += 1;
             h_try = if self.first { 0.1 * h_try } else { h_new }.max(control.min_step);
             if !self.jac_current {
-                self.evaluate_jacobian(sys, t, y, f0, &mut [ytmp, ftmp]);
+                self.evaluate_jacobian(sys, t, y, f0, &mut [ytmp, ftmp])?;
                 report.jacobians += 1;
             }
         }
     }
 
     fn restart(&mut self) {
+        // The storage stays (the sparse pattern and its column order too: the next Jacobian
+        // checks the pairs); the history and the Jacobian's value go.
         let dense = self.dense;
-        let (jac, cbuf, cont) =
-            (std::mem::take(&mut self.jac), std::mem::take(&mut self.cbuf), std::mem::take(&mut self.cont));
-        *self = Radau5 { jac, cbuf, cont, dense, ..Radau5::default() };
+        let (linear, cont) = (std::mem::take(&mut self.linear), std::mem::take(&mut self.cont));
+        *self = Radau5 { linear, cont, dense, ..Radau5::default() };
     }
 
     fn dense_output(&self, t: f64, out: &mut [f64]) -> bool {

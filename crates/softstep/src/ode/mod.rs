@@ -157,6 +157,14 @@ pub trait ForceJacobian {
     fn apply_prepared(&mut self, _cache: &[f64], _u: &[f64], _out: &mut [f64]) {
         unreachable!("apply_prepared called on a system whose prepare returned false")
     }
+    /// The exact ([`JacobianMode::Exact`]) ∂F/∂x and ∂F/∂v at `(t, x, v)` assembled as
+    /// [`PairBlocks`] into `out` (its vectors resized to the system's pairs and coordinates, so
+    /// nothing is allocated once they fit), for sparse direct solvers
+    /// ([`crate::integrate::radau5`]); false (the default) when the forces are not pairwise
+    /// between points.
+    fn pair_blocks(&mut self, _t: f64, _x: &[f64], _v: &[f64], _out: &mut PairBlocks) -> bool {
+        false
+    }
     /// The diagonal of `α ∂F/∂x + β ∂F/∂v` at `(t, x, v)` into `out`.
     #[allow(clippy::too_many_arguments)]
     fn diagonal(
@@ -169,6 +177,27 @@ pub trait ForceJacobian {
         mode: JacobianMode,
         out: &mut [f64],
     );
+}
+
+/// The force Jacobians of forces between pairs of points (three coordinates of `x` each, point
+/// `p` at `x[3p..3p + 3]`), as a sparse direct solver assembles them: with the pairs' 3×3 blocks
+/// `Xₖ` (of ∂F/∂x) and `Vₖ` (of ∂F/∂v) for the pairs `k = (a, b)`,
+/// `∂F/∂x = diag(diag_x) + Σₖ (eₐ − e_b)(eₐ − e_b)ᵀ ⊗ Xₖ` — so `∂Fₐ/∂xₐ` and `∂F_b/∂x_b` get
+/// `+Xₖ`, `∂Fₐ/∂x_b` and `∂F_b/∂xₐ` get `−Xₖ` (a spring's force depends on `xₐ − x_b` only) —
+/// and `∂F/∂v` likewise from `diag_v` and `Vₖ`. The pairs are the sparsity pattern: a solver
+/// keeps its symbolic factorisation while they stay the same.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PairBlocks {
+    /// The two points of each pair (distinct).
+    pub pairs: Vec<[u32; 2]>,
+    /// Each pair's block of ∂F/∂x, N/m, row-major (`[3 r + c]`: force component r, coordinate c).
+    pub dx: Vec<[f64; 9]>,
+    /// Each pair's block of ∂F/∂v, N·s/m, row-major.
+    pub dv: Vec<[f64; 9]>,
+    /// The rest of ∂F/∂x, diagonal, per coordinate, N/m (a mouse spring's −ks).
+    pub diag_x: Vec<f64>,
+    /// The rest of ∂F/∂v, diagonal, per coordinate, N·s/m (drag's −drag).
+    pub diag_v: Vec<f64>,
 }
 
 /// What an integrator needs from a system and what it offers a driver.
