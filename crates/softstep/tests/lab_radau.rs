@@ -12,7 +12,8 @@ use std::ops::ControlFlow;
 use softstep::forces::ParticleSystem;
 use softstep::lab::stiff::{stiff_point, BrusselatorLine, StiffProblem};
 use softstep::ode::{
-    solve, ForceJacobian, JacobianMode, Ode, PairBlocks, SecondOrder, SolveError, Solver, StepControl, StepError,
+    solve, ForceJacobian, JacobianMode, Ode, PairBlocks, SecondOrder, SolveError, Solver, StepControl,
+    StepError,
 };
 use softstep::{ExternalForces, Method};
 
@@ -173,10 +174,29 @@ impl ForceJacobian for WithoutPairBlocks<'_> {
     fn inverse_mass(&self, w: &mut [f64]) {
         self.0.inverse_mass(w)
     }
-    fn apply(&mut self, t: f64, x: &[f64], v: &[f64], u: &[f64], a: f64, b: f64, mode: JacobianMode, out: &mut [f64]) {
+    fn apply(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        v: &[f64],
+        u: &[f64],
+        a: f64,
+        b: f64,
+        mode: JacobianMode,
+        out: &mut [f64],
+    ) {
         self.0.apply(t, x, v, u, a, b, mode, out)
     }
-    fn diagonal(&mut self, t: f64, x: &[f64], v: &[f64], a: f64, b: f64, mode: JacobianMode, out: &mut [f64]) {
+    fn diagonal(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        v: &[f64],
+        a: f64,
+        b: f64,
+        mode: JacobianMode,
+        out: &mut [f64],
+    ) {
         self.0.diagonal(t, x, v, a, b, mode, out)
     }
 }
@@ -194,7 +214,8 @@ fn the_pair_blocks_are_the_exact_force_jacobian() {
         *q += 0.05 * ((i * 7 % 11) as f64 - 5.0) / 5.0 * if i < half { 1.0 } else { 4.0 };
     }
     let mut external = ExternalForces::default();
-    external.mouse = Some(softstep::MouseSpring { particles: vec![5], target: glam::DVec3::ONE, stiffness: 3.0 });
+    external.mouse =
+        Some(softstep::MouseSpring { particles: vec![5], target: glam::DVec3::ONE, stiffness: 3.0 });
     let mut sys = ParticleSystem::new(&model, &external);
     let (x, v) = y.split_at(half);
     let mut blocks = PairBlocks::default();
@@ -209,7 +230,8 @@ fn the_pair_blocks_are_the_exact_force_jacobian() {
         for (k, &[a, b]) in blocks.pairs.iter().enumerate() {
             let block = if alpha == 1.0 { &blocks.dx[k] } else { &blocks.dv[k] };
             for r in 0..3 {
-                let f: f64 = (0..3).map(|c| block[3 * r + c] * (u[3 * a as usize + c] - u[3 * b as usize + c])).sum();
+                let f: f64 =
+                    (0..3).map(|c| block[3 * r + c] * (u[3 * a as usize + c] - u[3 * b as usize + c])).sum();
                 from_blocks[3 * a as usize + r] += f;
                 from_blocks[3 * b as usize + r] -= f;
             }
@@ -217,7 +239,11 @@ fn the_pair_blocks_are_the_exact_force_jacobian() {
         let scale = exact.iter().fold(0.0f64, |m, e| m.max(e.abs()));
         assert!(scale > 0.01, "a product worth comparing ({scale})");
         let e = largest_difference(&exact, &from_blocks);
-        assert!(e <= 1e-12 * scale, "∂F/∂{}: the blocks' product is {e:e} from apply's", if alpha == 1.0 { "x" } else { "v" });
+        assert!(
+            e <= 1e-12 * scale,
+            "∂F/∂{}: the blocks' product is {e:e} from apply's",
+            if alpha == 1.0 { "x" } else { "v" }
+        );
     }
 }
 
@@ -227,17 +253,9 @@ fn the_sparse_world_solve_follows_the_dense_one() {
     let (model, y0) = cloth("cloth-8");
     let external = ExternalForces::default();
     let control = StepControl { max_step: 0.05, ..loose(1e-6, 1e-6) };
-    let (sparse, ws) =
-        solve(&mut ParticleSystem::new(&model, &external), Method::Radau5.integrator(), control, 0.0, &y0, 0.5).unwrap();
-    let (dense, wd) = solve(
-        &mut WithoutPairBlocks(ParticleSystem::new(&model, &external)),
-        Method::Radau5.integrator(),
-        control,
-        0.0,
-        &y0,
-        0.5,
-    )
-    .unwrap();
+    let run = |sys: &mut dyn Ode| solve(sys, Method::Radau5.integrator(), control, 0.0, &y0, 0.5).unwrap();
+    let (sparse, ws) = run(&mut ParticleSystem::new(&model, &external));
+    let (dense, wd) = run(&mut WithoutPairBlocks(ParticleSystem::new(&model, &external)));
     // The same method on the same matrices, eliminated or not: equal up to rounding, so the same
     // steps, and the same counts.
     let e = largest_difference(&sparse, &dense);
@@ -269,7 +287,8 @@ fn radau5_on_a_cloth_agrees_with_rk4_at_a_tiny_step() {
     .unwrap();
     let fixed = StepControl::fixed(2e-4);
     let (k, _) =
-        solve(&mut ParticleSystem::new(&model, &external), Method::Rk4.integrator(), fixed, 0.0, &y0, t_end).unwrap();
+        solve(&mut ParticleSystem::new(&model, &external), Method::Rk4.integrator(), fixed, 0.0, &y0, t_end)
+            .unwrap();
     let e = largest_difference(&r, &k);
     assert!(e <= 1e-5, "radau5 ends {e:e} from rk4 at h = 2e-4");
     assert!(work.factorizations > 0 && work.jacobians > 0, "{work:?}");

@@ -23,8 +23,8 @@ use glam::DVec3;
 
 use super::{ExternalForces, COINCIDENT_LEN2};
 use crate::integrate::JacobianMode;
-use crate::ode::PairBlocks;
 use crate::model::Model;
+use crate::ode::PairBlocks;
 
 /// `out = α ∂F/∂x u + β ∂F/∂v u` at positions `x`, velocities `v` (all one `DVec3` per
 /// particle). Forces in N, so `out` is in N per unit of `u`. No allocation.

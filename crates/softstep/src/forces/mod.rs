@@ -356,7 +356,13 @@ impl ForceJacobian for ParticleSystem<'_> {
     }
 
     fn pair_blocks(&mut self, _t: f64, x: &[f64], v: &[f64], out: &mut crate::ode::PairBlocks) -> bool {
-        jacobian::pair_blocks(self.model, self.external, bytemuck::cast_slice(x), bytemuck::cast_slice(v), out);
+        jacobian::pair_blocks(
+            self.model,
+            self.external,
+            bytemuck::cast_slice(x),
+            bytemuck::cast_slice(v),
+            out,
+        );
         true
     }
 

@@ -180,7 +180,7 @@ methods! {
     BulirschStoer = "bulirsch-stoer", order 12, evals 37, stability "adaptive",
         bulirsch_stoer::BulirschStoer, "Gragg midpoint with polynomial extrapolation, adaptive order and step.";
     Radau5 = "radau5", order 5, evals 7, stability "adaptive (formula: A- and L-stable)",
-        radau5::Radau5, "Hairer–Wanner RADAU5: 3-stage Radau IIA, simplified Newton, dense LU, for stiff systems.";
+        radau5::Radau5, "Hairer–Wanner RADAU5: 3-stage Radau IIA, simplified Newton; sparse LU of velocity-sized systems on particle worlds, dense LU otherwise; for stiff systems.";
     Xpbd = "xpbd", order 1, evals 1, stability "unconditional for springs (damps like implicit Euler)",
         xpbd::Xpbd, "Macklin–Müller XPBD: springs as compliant constraints, substeps × Gauss–Seidel sweeps.";
     Pbd = "pbd", order 0, evals 1, stability "unconditional for springs (stiffness set by k, substeps, iterations)",

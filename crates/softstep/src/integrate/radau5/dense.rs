@@ -36,7 +36,14 @@ impl DenseLu {
     /// its own; else, for a second-order system with force Jacobians, their exact products,
     /// `J = [[0, I], [M⁻¹ ∂F/∂x, M⁻¹ ∂F/∂v]]`; else forward differences (one evaluation per
     /// component).
-    pub(super) fn evaluate(&mut self, sys: &mut dyn Ode, t: f64, y: &[f64], f0: &[f64], ws: &mut [&mut [f64]; 2]) {
+    pub(super) fn evaluate(
+        &mut self,
+        sys: &mut dyn Ode,
+        t: f64,
+        y: &[f64],
+        f0: &[f64],
+        ws: &mut [&mut [f64]; 2],
+    ) {
         let n = y.len();
         let jac = self.jac.as_mut_slice();
         if sys.dense_jacobian(t, y, jac) {

@@ -176,7 +176,9 @@ impl SecondOrderLu {
         let mut perm_inv = vec![0usize; points];
         let graph = SymbolicSparseColMatRef::new_checked(points, points, &pcol, None, &prow);
         let mut mem = MemBuffer::new(amd::order_scratch::<usize>(points, prow.len()));
-        if amd::order(&mut perm, &mut perm_inv, graph, amd::Control::default(), MemStack::new(&mut mem)).is_err() {
+        if amd::order(&mut perm, &mut perm_inv, graph, amd::Control::default(), MemStack::new(&mut mem))
+            .is_err()
+        {
             // The ordering only saves work: keep the natural order.
             perm.iter_mut().enumerate().for_each(|(i, p)| *p = i);
         }
@@ -218,8 +220,12 @@ impl SecondOrderLu {
         self.k = vec![0.0; nnz];
         self.d = vec![0.0; nnz];
         self.real = Lu { values: vec![0.0; nnz], row_fwd: vec![0; m], row_inv: vec![0; m], ..Lu::default() };
-        self.complex =
-            Lu { values: vec![c64::new(0.0, 0.0); nnz], row_fwd: vec![0; m], row_inv: vec![0; m], ..Lu::default() };
+        self.complex = Lu {
+            values: vec![c64::new(0.0, 0.0); nnz],
+            row_fwd: vec![0; m],
+            row_inv: vec![0; m],
+            ..Lu::default()
+        };
         self.stack = Some(MemBuffer::new(StackReq::any_of(&[
             factorize_simplicial_numeric_lu_scratch::<usize, c64>(m, m),
             solve_in_place_scratch::<usize, c64>(m, 1, Par::Seq),
@@ -251,8 +257,9 @@ impl SecondOrderLu {
         let stack = self.stack.as_mut().expect("pattern built");
         // SAFETY: built by `build_pattern`: col_ptr increasing from 0 to row_idx's length, every
         // row index below m and sorted within its column.
-        let symbolic =
-            unsafe { SymbolicSparseColMatRef::new_unchecked(self.m, self.m, &self.col_ptr, None, &self.row_idx) };
+        let symbolic = unsafe {
+            SymbolicSparseColMatRef::new_unchecked(self.m, self.m, &self.col_ptr, None, &self.row_idx)
+        };
         // SAFETY: col_fwd and col_inv are inverse permutations of 0..m (build_pattern).
         let col = unsafe { PermRef::new_unchecked(&self.col_fwd, &self.col_inv, self.m) };
         if !factor(&mut self.real, symbolic, col, stack) || !factor(&mut self.complex, symbolic, col, stack) {
@@ -347,8 +354,15 @@ fn factor<T: ComplexField<Real = f64> + Copy>(
         return false;
     }
     let a = SparseColMatRef::new(pattern, &lu.values);
-    if factorize_simplicial_numeric_lu(&mut lu.row_fwd, &mut lu.row_inv, &mut lu.lu, a, col, MemStack::new(stack))
-        .is_err()
+    if factorize_simplicial_numeric_lu(
+        &mut lu.row_fwd,
+        &mut lu.row_inv,
+        &mut lu.lu,
+        a,
+        col,
+        MemStack::new(stack),
+    )
+    .is_err()
     {
         return false;
     }
