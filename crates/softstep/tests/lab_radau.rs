@@ -213,9 +213,8 @@ fn the_pair_blocks_are_the_exact_force_jacobian() {
     for (i, q) in y.iter_mut().enumerate() {
         *q += 0.05 * ((i * 7 % 11) as f64 - 5.0) / 5.0 * if i < half { 1.0 } else { 4.0 };
     }
-    let mut external = ExternalForces::default();
-    external.mouse =
-        Some(softstep::MouseSpring { particles: vec![5], target: glam::DVec3::ONE, stiffness: 3.0 });
+    let mouse = softstep::MouseSpring { particles: vec![5], target: glam::DVec3::ONE, stiffness: 3.0 };
+    let external = ExternalForces { mouse: Some(mouse), ..ExternalForces::default() };
     let mut sys = ParticleSystem::new(&model, &external);
     let (x, v) = y.split_at(half);
     let mut blocks = PairBlocks::default();

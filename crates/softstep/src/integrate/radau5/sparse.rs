@@ -201,8 +201,8 @@ impl SecondOrderLu {
                 }
                 self.col_ptr.push(self.row_idx.len());
             }
-            let at = |p: u32| Slot { start: start + 3 * r.binary_search(&p).expect("in its column"), stride };
-            self.diag_slot[j] = at(j as u32);
+            let at = r.binary_search(&(j as u32)).expect("a point is in its own column");
+            self.diag_slot[j] = Slot { start: start + 3 * at, stride };
         }
         let slot = |row: u32, col: u32| {
             let r = &rows[col as usize];
