@@ -9,6 +9,7 @@ mod commands;
 mod edits;
 mod error;
 mod hull;
+mod knobs;
 mod load;
 mod output;
 mod runner;

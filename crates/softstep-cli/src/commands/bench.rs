@@ -33,15 +33,8 @@ pub struct Args {
     /// Spring loop: the fastest this CPU supports (auto), or the one named. All give the same bits.
     #[arg(long, value_enum, default_value_t = KernelChoice::Auto)]
     pub kernel: KernelChoice,
-    /// Substeps per step of the position-based solvers (xpbd, pbd, soft-step). Default 10.
-    #[arg(long)]
-    pub substeps: Option<u32>,
-    /// Constraint sweeps per substep of the position-based solvers. Default 1.
-    #[arg(long)]
-    pub iterations: Option<u32>,
-    /// Local–global iterations per step of projective-dynamics. Default 10.
-    #[arg(long, value_name = "N")]
-    pub projective_iterations: Option<u32>,
+    #[command(flatten)]
+    pub knobs: crate::knobs::SolverKnobs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -144,14 +137,8 @@ pub fn main(args: Args) -> CliResult {
     let (mut world, name) = load::world(&args.scene)?;
     world.set_method(args.integrator);
     let mut control = softstep::ode::StepControl { max_steps: args.max_steps, ..*world.step_control() };
-    control.substeps = args.substeps.unwrap_or(control.substeps);
-    control.constraint_iterations = args.iterations.unwrap_or(control.constraint_iterations);
-    control.projective_iterations = args.projective_iterations.unwrap_or(control.projective_iterations);
-    world.set_step_control(control).map_err(|e| {
-        let flag =
-            if e.field == "constraint_iterations" { "iterations".into() } else { e.field.replace('_', "-") };
-        CliError::Input(format!("--{flag}: {}", e.problem))
-    })?;
+    args.knobs.apply(&mut control);
+    world.set_step_control(control).map_err(crate::knobs::flag_error)?;
     world
         .set_threads(args.threads)
         .map_err(|e| CliError::Input(format!("--threads {}: {e}", args.threads)))?;

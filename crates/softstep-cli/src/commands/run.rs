@@ -66,15 +66,8 @@ pub struct Args {
     /// (Hairer's: 0.04 for dormand-prince and bogacki-shampine, 0 for dop853).
     #[arg(long, value_name = "BETA")]
     pub pi_beta: Option<f64>,
-    /// Substeps per step of the position-based solvers (xpbd, pbd, soft-step), 1 to 10000. Default 10.
-    #[arg(long)]
-    pub substeps: Option<u32>,
-    /// Constraint sweeps per substep of the position-based solvers (xpbd, pbd, soft-step), 1 to 10000. Default 1.
-    #[arg(long)]
-    pub iterations: Option<u32>,
-    /// Local–global iterations per step of projective-dynamics, 1 to 10000. Default 10.
-    #[arg(long, value_name = "N")]
-    pub projective_iterations: Option<u32>,
+    #[command(flatten)]
+    pub knobs: crate::knobs::SolverKnobs,
     /// The projection stiffness k of pbd, 0 to 1 (dimensionless: the fraction of each spring's
     /// length error one projection removes, the same for every spring). Default 1.
     #[arg(long, value_name = "K")]
@@ -108,21 +101,13 @@ pub fn main(args: Args) -> CliResult {
     control.rtol = args.rtol.unwrap_or(control.rtol);
     control.atol = args.atol.unwrap_or(control.atol);
     control.max_steps = args.max_steps;
-    control.substeps = args.substeps.unwrap_or(control.substeps);
     control.pi_beta = args.pi_beta.or(control.pi_beta);
-    control.constraint_iterations = args.iterations.unwrap_or(control.constraint_iterations);
-    control.projective_iterations = args.projective_iterations.unwrap_or(control.projective_iterations);
+    args.knobs.apply(&mut control);
     control.pbd_stiffness = args.pbd_stiffness.unwrap_or(control.pbd_stiffness);
     control.soft_step_relax = args.soft_step_relax.unwrap_or(control.soft_step_relax);
     control.restitution_threshold = args.restitution_threshold.unwrap_or(control.restitution_threshold);
     control.contact_push_speed = args.contact_push_speed.unwrap_or(control.contact_push_speed);
-    world.set_step_control(control).map_err(|e| {
-        let flag = match e.field {
-            "constraint_iterations" => "iterations".to_string(),
-            field => field.replace('_', "-"),
-        };
-        CliError::Input(format!("--{flag}: {}", e.problem))
-    })?;
+    world.set_step_control(control).map_err(crate::knobs::flag_error)?;
     let dt = control.max_step;
     check_budgets(&args, &world, dt)?;
     let initial_hull = hull::volume(world.state().x());
