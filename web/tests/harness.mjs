@@ -58,13 +58,15 @@ export async function serve(dir = DIST) {
 
 export const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 
-/** Headless Debian Chromium with a fresh profile and no background networking. */
-export async function launch() {
+/** Headless Debian Chromium with a fresh profile and no background networking; `options` are
+ *  playwright's context options (a phone: `{ hasTouch: true, isMobile: true, viewport }`). */
+export async function launch(options = {}) {
   const profile = mkdtempSync(join(tmpdir(), 'softstep-chromium-'));
   return chromium.launchPersistentContext(profile, {
     executablePath: CHROMIUM,
     headless: true,
     viewport: { width: 1280, height: 800 },
+    ...options,
     args: [
       '--headless',
       '--no-sandbox',
@@ -140,4 +142,49 @@ export async function countPixels(page, test) {
     for (let i = 0; i < d.length; i += 4) if (keep(d[i], d[i + 1], d[i + 2])) n++;
     return n;
   }, test.toString());
+}
+
+/**
+ * Counts pixels of the WebGL canvas, or of one rectangle of it (device pixels, as the canvas
+ * holds them; a viewport of compare mode: `cells(page)`): those that differ from the background
+ * (`drawn`), near-white ones (`bright`), strongly red and blue ones (`red`, `blue`: the strain
+ * colours at full strain), red-dominated ones (`reddish`: a strained shaded surface), and the
+ * number of grey levels among the lit ones (`levels`: shading gives many, flat colour few).
+ */
+export async function canvasPixels(page, rect = null) {
+  return page.evaluate((rect) => {
+    const src = document.getElementById('view');
+    const c = document.createElement('canvas');
+    [c.width, c.height] = [src.width, src.height];
+    const ctx = c.getContext('2d');
+    ctx.drawImage(src, 0, 0);
+    const r = rect ?? { x: 0, y: 0, w: c.width, h: c.height };
+    const d = ctx.getImageData(r.x, r.y, r.w, r.h).data;
+    let [drawn, bright, red, blue, reddish] = [0, 0, 0, 0, 0];
+    const levels = new Set();
+    for (let i = 0; i < d.length; i += 4) {
+      const diff = Math.abs(d[i] - 0x14) + Math.abs(d[i + 1] - 0x16) + Math.abs(d[i + 2] - 0x1a);
+      if (diff > 24) drawn++;
+      if (d[i] > 200 && d[i + 1] > 200 && d[i + 2] > 200) bright++;
+      if (d[i] > 200 && d[i + 1] < 110 && d[i + 2] < 110) red++;
+      if (d[i + 2] > 200 && d[i] < 110 && d[i + 1] < 160) blue++;
+      if (d[i] > 110 && d[i] > d[i + 1] + 40 && d[i] > d[i + 2] + 40) reddish++;
+      if (d[i] > 70 && Math.abs(d[i] - d[i + 2]) < 30) levels.add(d[i]);
+    }
+    return { drawn, bright, red, blue, reddish, levels: levels.size, total: d.length / 4 };
+  }, rect);
+}
+
+/** Compare mode's viewports in device pixels of the canvas (what `canvasPixels` reads). */
+export async function cells(page) {
+  return page.evaluate(() => {
+    const view = window.softstep.app.view;
+    const scale = view.canvas.width / view.canvas.getBoundingClientRect().width;
+    return view.cells().map((c) => ({
+      x: Math.round(c.x * scale),
+      y: Math.round(c.y * scale),
+      w: Math.floor(c.w * scale),
+      h: Math.floor(c.h * scale),
+    }));
+  });
 }

@@ -4,7 +4,7 @@
 // pixels of the canvas, the DOM, the URL. Screenshots go to target/web-tests/.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { countPixels, open, particleOnScreen, screenshot, server, context, useBrowser } from './harness.mjs';
+import { canvasPixels, cells, countPixels, launch, open, particleOnScreen, screenshot, server, context, useBrowser } from './harness.mjs';
 
 useBrowser();
 
@@ -72,35 +72,11 @@ test('camera: a scene is framed on its body, F frames it again, follow mode keep
   await page.close();
 });
 
-/** Pixels of the canvas: drawn (not background), red and blue (the strain colours), and the
- *  spread of grey levels among the drawn ones (shading gives many, flat colour few). */
-async function pixels(page) {
-  return page.evaluate(() => {
-    const src = document.getElementById('view');
-    const c = document.createElement('canvas');
-    c.width = src.width;
-    c.height = src.height;
-    const ctx = c.getContext('2d');
-    ctx.drawImage(src, 0, 0);
-    const d = ctx.getImageData(0, 0, c.width, c.height).data;
-    let drawn = 0;
-    let red = 0;
-    const levels = new Set();
-    for (let i = 0; i < d.length; i += 4) {
-      const diff = Math.abs(d[i] - 0x14) + Math.abs(d[i + 1] - 0x16) + Math.abs(d[i + 2] - 0x1a);
-      if (diff > 24) drawn++;
-      if (d[i] > 110 && d[i] > d[i + 1] + 40 && d[i] > d[i + 2] + 40) red++;
-      if (d[i] > 70 && Math.abs(d[i] - d[i + 2]) < 30) levels.add(d[i]);
-    }
-    return { drawn, red, levels: levels.size, total: d.length / 4 };
-  });
-}
-
 test('surfaces: a jello is a shaded solid, a stretched sheet is red, the toggles switch springs and surface, picking sees the front', async () => {
   const page = await open(context, server.url, 'preset=jello-5');
   await page.waitForFunction(() => window.softstep.app.sim.time() > 1, null, { timeout: 20000 });
   await page.click('#run');
-  const solid = await pixels(page);
+  const solid = await canvasPixels(page);
   await screenshot(page, 'playground-surface-jello');
   assert.ok(solid.levels > 40, `the lit surface has many shades of grey (${solid.levels})`);
   // Picking with the surface on: a click in the middle of the body picks a particle on its front.
@@ -124,7 +100,7 @@ test('surfaces: a jello is a shaded solid, a stretched sheet is red, the toggles
   await page.uncheck('#show-surface');
   await page.check('#show-springs');
   await page.waitForTimeout(150);
-  const lines = await pixels(page);
+  const lines = await canvasPixels(page);
   assert.ok(lines.drawn !== solid.drawn, 'the toggles change what is drawn');
   assert.equal(await page.evaluate(() => window.softstep.app.view.show.surface), false);
   await page.check('#show-surface');
@@ -149,9 +125,9 @@ test('surfaces: a jello is a shaded solid, a stretched sheet is red, the toggles
   await page.setInputFiles('#file', { name: 'taut.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(scene)) });
   await page.waitForFunction(() => window.softstep.app.sim.name === 'taut');
   await page.waitForTimeout(200);
-  const taut = await pixels(page);
+  const taut = await canvasPixels(page);
   await screenshot(page, 'playground-surface-strain');
-  assert.ok(taut.red > 2000, `the stretched sheet is drawn red (${taut.red} px)`);
+  assert.ok(taut.reddish > 2000, `the stretched sheet is drawn red (${taut.reddish} px)`);
   assert.deepEqual(page.softstepErrors, []);
   await page.close();
 });
@@ -192,7 +168,7 @@ test('cloth is a two-sided surface with a shadow on the floor', async () => {
   const floorShade = () => countPixels(page, (r, g, b) => Math.abs(r - 21) < 6 && Math.abs(g - 26) < 6 && Math.abs(b - 34) < 6);
   const withShadow = await floorShade();
   await screenshot(page, 'playground-cloth');
-  const front = await pixels(page);
+  const front = await canvasPixels(page);
   await page.click('#run');
   // Drawn two-sided; with only one side of its faces drawn, the cloth would vanish from one of
   // its sides — this one or the other.
@@ -411,4 +387,159 @@ test('phones: at 390×844 the view fills the screen, the panel is a drawer, the 
   await page.mouse.click(at.x, at.y);
   assert.equal((await page.evaluate(() => window.softstep.app.sim.selection())).length, 1, 'a tap selects a particle');
   await page.close();
+});
+
+/** Compare mode's viewport labels: method, verdict kind and text, colour. */
+const labels = (page) =>
+  page.evaluate(() =>
+    [...document.querySelectorAll('#viewports .viewport-label')].map((l) => ({ method: l.dataset.method, verdict: l.dataset.verdict, text: l.textContent })),
+  );
+
+test('compare side by side: one viewport per method, one camera for all, each labelled with its own verdict; the overlay stays an option', async () => {
+  // gona-blow at 5× real time: euler explodes at t ≈ 13 s, rk4 holds.
+  const page = await open(context, server.url, 'preset=gona-blow&compare=euler,rk4&timeScale=5');
+  await page.waitForFunction(() => window.softstep.app.runs[0].sim.exploded(), null, { timeout: 60000 });
+  await page.waitForTimeout(300);
+  const two = await cells(page);
+  assert.equal(two.length, 2);
+  assert.ok(two[1].x >= two[0].x + two[0].w - 1 && two[1].y === two[0].y, `side by side: ${JSON.stringify(two)}`);
+  for (const [k, c] of two.entries()) {
+    const px = await canvasPixels(page, c);
+    assert.ok(px.bright > 20, `viewport ${k} draws its body (${px.bright} bright px)`);
+  }
+  const two_labels = await labels(page);
+  assert.deepEqual(two_labels.map((l) => [l.method, l.verdict]), [['euler', 'kaboom'], ['rk4', 'stable']]);
+  assert.match(two_labels[0].text, /^euler · t = 1[0-9]\.\d\d s · Kaboom at t = 1[0-9]\.\d\d s$/);
+  assert.match(two_labels[1].text, /^rk4 · t = \d+\.\d\d s · stable$/);
+  await screenshot(page, 'compare-side-by-side');
+  // An orbit in the right viewport turns the one camera: both views turn.
+  const before = await page.evaluate(() => window.softstep.app.view.camera.position.toArray());
+  const box = await page.locator('#view').boundingBox();
+  const [cx, cy] = [box.x + (3 * box.width) / 4, box.y + box.height / 5];
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx + 80, cy + 10, { steps: 4 });
+  await page.mouse.up();
+  const after = await page.evaluate(() => window.softstep.app.view.camera.position.toArray());
+  assert.notDeepEqual(after, before, 'the camera orbited');
+  // Three and four methods: a 2×2 grid.
+  await page.goto(server.url + '?preset=jello-4&compare=euler,midpoint,rk4,verlet');
+  await page.waitForFunction(() => window.softstep?.ready === true && window.softstep.app.sim.time() > 0.3);
+  const four = await cells(page);
+  assert.equal(four.length, 4);
+  assert.ok(four[2].y >= four[0].y + four[0].h - 1 && four[3].x >= four[2].x + four[2].w - 1, `2×2: ${JSON.stringify(four)}`);
+  for (const [k, c] of four.entries()) assert.ok((await canvasPixels(page, c)).drawn > 500, `viewport ${k} draws`);
+  assert.deepEqual((await labels(page)).map((l) => l.method), ['euler', 'midpoint', 'rk4', 'verlet']);
+  await screenshot(page, 'compare-four');
+  await page.selectOption('#cmp3', '');
+  await page.waitForFunction(() => window.softstep.app.runs.length === 3);
+  await page.waitForTimeout(200);
+  const three = await cells(page);
+  assert.equal(three.length, 3);
+  assert.deepEqual((await labels(page)).map((l) => l.method), ['euler', 'midpoint', 'rk4']);
+  assert.match(page.url(), /compare=euler%2Cmidpoint%2Crk4(&|$)/);
+  // The overlay: every run in one view as ghosts, no viewport labels, in the URL.
+  await page.check('#overlay');
+  await page.waitForTimeout(200);
+  assert.equal((await cells(page)).length, 1);
+  assert.equal((await labels(page)).length, 0);
+  assert.match(page.url(), /overlay=1/);
+  await screenshot(page, 'compare-overlay');
+  await page.uncheck('#overlay');
+  // Another scene keeps compare mode (the page's setting) but takes its own settings.
+  await page.selectOption('#preset', 'box-good');
+  await page.waitForTimeout(200);
+  const scene = await page.evaluate(() => window.softstep.app.runs.map((r) => [r.sim.name, r.sim.timeScale(), r.sim.method()]));
+  assert.deepEqual(scene.map((s) => s[0]), ['box-good', 'box-good', 'box-good']);
+  assert.equal((await labels(page)).length, 3);
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});
+
+test('timeline: scrub back, step through the frames, resume with the same bits; the plots follow; memory within its bound', async () => {
+  // Exactly two steps of the max step a frame: every frame lands on the same time grid.
+  const page = await open(context, server.url, 'preset=jello-5&method=rk4&stepsPerFrame=2&timelineMb=0.4');
+  await page.waitForFunction(() => window.softstep.app.sim.timelineLength() > 50);
+  await page.click('#run'); // pause
+  const original = await page.evaluate(() => {
+    const s = window.softstep.app.sim;
+    const n = s.timelineLength();
+    return { n, t2: s.timelineTime(n - 1), hash: s.stateHash(), bytes: s.timelineBytes(), bound: s.timelineBound() };
+  });
+  assert.ok(original.bytes <= original.bound && original.bound === 0.4 * 1048576, JSON.stringify(original));
+  const at0 = await particleOnScreen(page, 0);
+  // Scrub back 30 frames with the slider, then one frame forward and one back with the buttons.
+  const k1 = original.n - 31;
+  await page.$eval('#tl-slider', (el, v) => {
+    el.value = String(v);
+    el.dispatchEvent(new Event('input'));
+  }, k1);
+  await page.click('#tl-forward');
+  await page.click('#tl-back');
+  const scrubbed = await page.evaluate(() => {
+    const { app } = window.softstep;
+    return { t: app.sim.time(), cursor: app.sim.timelineCursor(), plot: app.plots.energy.cursor, text: document.getElementById('tl-text').textContent };
+  });
+  assert.equal(scrubbed.cursor, k1);
+  assert.ok(scrubbed.t < original.t2 - 0.1, `back in time: ${scrubbed.t} < ${original.t2}`);
+  assert.equal(scrubbed.plot, scrubbed.t, 'the plots show the scrubbed moment');
+  assert.match(scrubbed.text, /Run resumes here/);
+  assert.match(scrubbed.text, /MB of 0\.4 MB/);
+  assert.notDeepEqual(await particleOnScreen(page, 0), at0, 'the view shows the earlier moment');
+  await screenshot(page, 'timeline-scrubbed');
+  // Resume: the future is dropped, the plots are cut at the moment, the run goes on as before.
+  await page.click('#run');
+  await page.waitForFunction((t2) => window.softstep.app.sim.time() > t2, original.t2);
+  await page.click('#run');
+  const resumed = await page.evaluate((t2) => {
+    const { app } = window.softstep;
+    const s = app.sim;
+    const times = app.plots.energy.times;
+    const ordered = times.every((t, i) => i === 0 || !(t < times[i - 1]));
+    let k = s.timelineLength() - 1;
+    while (k > 0 && s.timelineTime(k) > t2) k--;
+    s.timelineSeek(k);
+    return { t: s.time(), hash: s.stateHash(), ordered, bytes: s.timelineBytes(), bound: s.timelineBound(), n: s.timelineLength() };
+  }, original.t2);
+  assert.equal(resumed.t, original.t2);
+  assert.equal(resumed.hash, original.hash, 'the resumed run has the original bits at t2');
+  assert.ok(resumed.ordered, 'the plots were cut at the resumed moment, not left with the old future');
+  assert.ok(resumed.bytes <= resumed.bound, `${resumed.bytes} ≤ ${resumed.bound}`);
+  assert.ok(resumed.n < 75, `a 0.4 MB bound keeps about 60 jello-5 frames (${resumed.n})`);
+  assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});
+
+test('phones: a two-finger pinch zooms the camera (a touch context of its own)', async () => {
+  // The shared context has no touch: a phone's own, 390×844 with touch events.
+  const phone = await launch({ hasTouch: true, isMobile: true, viewport: { width: 390, height: 844 } });
+  try {
+    const page = await open(phone, server.url, 'preset=jello-5');
+    await page.waitForTimeout(300);
+    const before = await camDistance(page);
+    const cdp = await phone.newCDPSession(page);
+    // Two fingers above and below the body, spread apart: zoom in.
+    const touch = (type, spread) =>
+      cdp.send('Input.dispatchTouchEvent', {
+        type,
+        touchPoints: type === 'touchEnd' ? [] : [{ x: 195, y: 420 - spread, id: 0 }, { x: 195, y: 420 + spread, id: 1 }],
+      });
+    await touch('touchStart', 150);
+    for (let s = 170; s <= 330; s += 40) await touch('touchMove', s);
+    await touch('touchEnd', 0);
+    await page.waitForTimeout(100);
+    const spread = await camDistance(page);
+    assert.ok(spread < 0.8 * before, `spreading two fingers zooms in: distance ${before} → ${spread}`);
+    await touch('touchStart', 300);
+    for (let s = 260; s >= 100; s -= 40) await touch('touchMove', s);
+    await touch('touchEnd', 0);
+    await page.waitForTimeout(100);
+    const pinched = await camDistance(page);
+    assert.ok(pinched > 1.5 * spread, `pinching zooms out: distance ${spread} → ${pinched}`);
+    assert.equal((await page.evaluate(() => window.softstep.app.sim.selection())).length, 0, 'a pinch selects nothing');
+    await screenshot(page, 'playground-pinch');
+    assert.deepEqual(page.softstepErrors, []);
+  } finally {
+    await phone.close();
+  }
 });

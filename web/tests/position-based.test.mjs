@@ -4,6 +4,7 @@
 // value the engine refuses shows its message and changes nothing. Headless Debian Chromium
 // against web/dist; screenshot under target/web-tests/position-based.png. Compare mode runs rk4
 // beside xpbd at 20 substeps on the same scene, the knobs reachable while any run substeps.
+// Projective dynamics shows its own knob, its local–global iterations per step.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { open, screenshot, server, context, useBrowser } from './harness.mjs';
@@ -60,5 +61,33 @@ test('compare mode runs rk4 beside xpbd with 20 substeps, and the substep knobs 
   assert.equal(await page.evaluate(() => !document.getElementById('position-based').hidden), true);
   await screenshot(page, 'compare-rk4-xpbd');
   assert.deepEqual(page.softstepErrors, []);
+  await page.close();
+});
+
+test('projective dynamics shows its iterations knob (not the substep ones), sets the engine, shows its refusal, and a new scene has its own', async () => {
+  const page = await open(context, server.url, 'preset=cloth-8&method=rk4');
+  const shown = () =>
+    page.evaluate(() => ['position-based', 'substep-knobs', 'projective-knob'].map((id) => !document.getElementById(id).hidden));
+  assert.deepEqual(await shown(), [false, false, false], 'nothing under rk4');
+  await page.selectOption('#method', 'projective-dynamics');
+  assert.deepEqual(await shown(), [true, false, true], 'projective dynamics: its iterations only');
+  assert.equal(await page.inputValue('#projectiveIterations'), '10', "the engine's default");
+  await page.fill('#projectiveIterations', '25');
+  await page.press('#projectiveIterations', 'Enter');
+  const iterations = () => page.evaluate(() => window.softstep.app.sim.projectiveIterations());
+  assert.equal(await iterations(), 25);
+  assert.match(await page.evaluate(() => location.search), /projectiveIterations=25/);
+  await page.fill('#projectiveIterations', '0');
+  await page.press('#projectiveIterations', 'Enter');
+  assert.match(await page.textContent('#error-text'), /projective_iterations: must be a whole number from 1 to 10000, got 0/);
+  assert.equal(await iterations(), 25, 'a refused value changes nothing');
+  await screenshot(page, 'projective-iterations');
+  await page.selectOption('#method', 'xpbd');
+  assert.deepEqual(await shown(), [true, true, false], 'xpbd: the substep knobs only');
+  // A new scene runs with its own settings: no iterations carried over.
+  await page.selectOption('#preset', 'jello-3');
+  await page.waitForTimeout(100);
+  assert.equal(await iterations(), 10);
+  assert.doesNotMatch(await page.evaluate(() => location.search), /projectiveIterations/);
   await page.close();
 });

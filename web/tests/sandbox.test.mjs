@@ -5,37 +5,9 @@ import assert from 'node:assert/strict';
 import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync } from 'node:fs';
 import { join } from 'node:path';
-import { open, screenshot, particleOnScreen, ROOT, server, context, useBrowser } from './harness.mjs';
+import { canvasPixels, open, screenshot, particleOnScreen, ROOT, server, context, useBrowser } from './harness.mjs';
 
 useBrowser();
-
-/**
- * Counts pixels of the WebGL canvas: those that differ from the background, near-white ones, and
- * strongly red and blue ones (the strain colours).
- */
-async function canvasPixels(page) {
-  return page.evaluate(() => {
-    const src = document.getElementById('view');
-    const c = document.createElement('canvas');
-    c.width = src.width;
-    c.height = src.height;
-    const ctx = c.getContext('2d');
-    ctx.drawImage(src, 0, 0);
-    const d = ctx.getImageData(0, 0, c.width, c.height).data;
-    let drawn = 0;
-    let bright = 0;
-    let red = 0;
-    let blue = 0;
-    for (let i = 0; i < d.length; i += 4) {
-      const diff = Math.abs(d[i] - 0x14) + Math.abs(d[i + 1] - 0x16) + Math.abs(d[i + 2] - 0x1a);
-      if (diff > 24) drawn++;
-      if (d[i] > 200 && d[i + 1] > 200 && d[i + 2] > 200) bright++;
-      if (d[i] > 200 && d[i + 1] < 110 && d[i + 2] < 110) red++;
-      if (d[i + 2] > 200 && d[i] < 110 && d[i + 1] < 160) blue++;
-    }
-    return { drawn, bright, red, blue, total: d.length / 4 };
-  });
-}
 
 /** Two particles far apart on screen, so a click picks exactly the one meant. */
 async function farApartPair(page) {

@@ -18,7 +18,8 @@ pub fn methods() -> Vec<String> {
 /// Every method with its facts from the engine's one table, as JSON
 /// `[{"name": "rk4", "order": 4, "evaluations": 4, "stability": "real axis 2.785, …",
 /// "summary": "…", "adaptive": false, "implicit": false, "multistep": false,
-/// "substeps_inside": false}, …]`.
+/// "substeps_inside": false, "position_based": false, "projective": false}, …]` (`projective`: the
+/// local–global iterations, `projective_iterations`, apply).
 #[wasm_bindgen(js_name = methodsJson)]
 pub fn methods_json() -> String {
     let list: Vec<serde_json::Value> = Method::ALL
@@ -34,6 +35,8 @@ pub fn methods_json() -> String {
                 "implicit": m.is_implicit(),
                 "multistep": m.is_multistep(),
                 "substeps_inside": m.substeps_inside(),
+                "position_based": m.is_position_based(),
+                "projective": m == &Method::ProjectiveDynamics,
             })
         })
         .collect();

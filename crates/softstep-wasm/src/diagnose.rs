@@ -56,6 +56,9 @@ impl Sim {
     pub fn restore_checkpoint(&mut self) {
         let checkpoint = self.checkpoint.clone();
         self.world.edit(|_, state| state.clone_from(&checkpoint));
+        // The moments after the checkpoint were the run the remedy replaces.
+        self.timeline.clear();
+        self.record_moment();
     }
 
     /// The last good checkpoint as scene JSON: the present model, method and settings at the

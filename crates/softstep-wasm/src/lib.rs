@@ -21,6 +21,7 @@
 //! | [`watch`] | what the page shows: energies, counters, why the world stopped (explosion or failure), the state hash |
 //! | [`catalog`] | the methods (with the engine's table of facts) and the presets, as lists and JSON |
 //! | [`diagnose`] | the column's "halve the step" test on the present state (the engine's diagnosis) |
+//! | [`timeline`] | the run's recent moments, one a frame, bounded: scrub back, resume with the same bits |
 //!
 //! Rendering reads memory in place: `positionsPtr()` / `positionsLen()` give the engine's own
 //! position array (`f64`, `[x₀ y₀ z₀ x₁ …]`) to view as a `Float64Array` of `memory.buffer`, and
@@ -39,6 +40,7 @@ pub mod history;
 pub mod render;
 pub mod selection;
 pub mod sim;
+pub mod timeline;
 pub mod watch;
 
 pub use catalog::{methods, methods_json, preset_menu, presets_json, MENU_EXTRA};

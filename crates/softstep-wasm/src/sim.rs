@@ -59,6 +59,8 @@ pub struct Sim {
     pub(crate) selected_springs: Vec<u32>,
     /// Undo and redo ([`crate::history`]).
     pub(crate) history: crate::history::History,
+    /// The run's recent moments ([`crate::timeline`]).
+    pub(crate) timeline: crate::timeline::Timeline,
 }
 
 pub(crate) fn scene_err(e: SceneError) -> String {
@@ -72,7 +74,7 @@ impl Sim {
         let checkpoint = world.state().clone();
         let new_spring = scene.springs.first().map_or((5.0, 0.1), |s| (s.stiffness, s.damping));
         let faces = scene.surface().into_iter().flatten().collect();
-        Ok(Sim {
+        let mut sim = Sim {
             world,
             scene,
             origin: origin.to_string(),
@@ -87,13 +89,19 @@ impl Sim {
             particle_strain: Vec::new(),
             selected_springs: Vec::new(),
             history: Default::default(),
-        })
+            timeline: Default::default(),
+        };
+        sim.record_moment();
+        Ok(sim)
     }
 
     /// After an edit, a change of method or step, or a remedy, the present state is the
     /// checkpoint: the run from here is the one a diagnosis must replay.
     pub(crate) fn checkpoint_now(&mut self) {
         self.checkpoint.clone_from(self.world.state());
+        // The timeline covers the run since the checkpoint: an earlier moment is another run's.
+        self.timeline.clear();
+        self.record_moment();
     }
 
     /// The present world as a scene, its surface included.
@@ -101,6 +109,14 @@ impl Sim {
         let mut scene = Scene::from_world(&self.scene.name, self.scene.description.clone(), &self.world);
         scene.faces = self.faces.chunks_exact(3).map(|f| [f[0], f[1], f[2]]).collect();
         scene
+    }
+
+    /// After a driver ran: the new moment on the timeline when the world moved (a step that
+    /// stopped it keeps the last good state, already there).
+    fn moved(&mut self, moved: bool) {
+        if moved {
+            self.record_moment();
+        }
     }
 
     /// The wrapped world.
@@ -181,14 +197,18 @@ impl Sim {
     /// One step of `h` seconds (`World::step`); false when it (or an earlier one) exploded or
     /// failed.
     pub fn step(&mut self, h: f64) -> bool {
-        self.world.step(h).is_ok()
+        let ok = self.world.step(h).is_ok();
+        self.moved(ok);
+        ok
     }
 
     /// One step of the world's own step (`maxStep`, `World::step_once`): the Step button; false
     /// when it (or an earlier one) exploded or failed.
     #[wasm_bindgen(js_name = stepOnce)]
     pub fn step_once(&mut self) -> bool {
-        self.world.step_once().is_ok()
+        let ok = self.world.step_once().is_ok();
+        self.moved(ok);
+        ok
     }
 
     /// `count` steps of `h` seconds (`World::run_steps`), stopping at an explosion or failure;
@@ -197,7 +217,9 @@ impl Sim {
     pub fn run_steps(&mut self, count: u32, h: f64) -> u32 {
         let before = self.world.stats().steps;
         let _ = self.world.run_steps(count as u64, h, |_| ControlFlow::Continue(()));
-        (self.world.stats().steps - before) as u32
+        let steps = self.world.stats().steps - before;
+        self.moved(steps > 0);
+        steps as u32
     }
 
     /// `duration` simulated seconds in steps of `dt`, the last one shortened to land on the end,
@@ -206,7 +228,9 @@ impl Sim {
     pub fn run(&mut self, duration: f64, dt: f64) -> f64 {
         let before = self.world.stats().steps;
         let _ = self.world.run(duration, dt, |_| ControlFlow::Continue(()));
-        (self.world.stats().steps - before) as f64
+        let steps = self.world.stats().steps - before;
+        self.moved(steps > 0);
+        steps as f64
     }
 
     /// One frame of `frame_seconds` wall-clock time, at most `max_steps` steps (the budget), paced
@@ -214,6 +238,7 @@ impl Sim {
     /// `stepsPerFrame()` steps of `maxStep()`).
     pub fn advance(&mut self, frame_seconds: f64, max_steps: u32) -> FrameReport {
         let a = self.world.advance(frame_seconds, max_steps);
+        self.moved(a.steps > 0);
         FrameReport {
             steps: a.steps,
             simulated: a.simulated,
@@ -355,6 +380,21 @@ impl Sim {
             s.step.pbd_stiffness = pbd_stiffness;
             s.step.soft_step_relax = soft_step_relax;
         })?;
+        self.checkpoint_now();
+        Ok(())
+    }
+
+    /// Projective dynamics' local–global iterations per step.
+    #[wasm_bindgen(js_name = projectiveIterations)]
+    pub fn projective_iterations(&self) -> u32 {
+        self.world.step_control().projective_iterations
+    }
+
+    /// Sets projective dynamics' local–global iterations per step (checked by the engine: 1 to
+    /// 10000); kept across method changes.
+    #[wasm_bindgen(js_name = setProjectiveIterations)]
+    pub fn set_projective_iterations(&mut self, n: u32) -> Result<(), String> {
+        self.edit_settings(|s| s.step.projective_iterations = n)?;
         self.checkpoint_now();
         Ok(())
     }

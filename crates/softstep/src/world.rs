@@ -200,6 +200,23 @@ pub struct Finished {
     pub interrupted: bool,
 }
 
+/// What the world carries from one step to the next besides its state and its integrator's own
+/// memory: the energy ledger, the counters, why it stopped, the explosion it was let run past, the
+/// clock's remainder and the last step's length. With the state it is what a timeline keeps of a
+/// moment to come back to ([`World::bookkeeping_into`], [`World::rewind`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bookkeeping {
+    audit: EnergyAudit,
+    stats: Stats,
+    stop: Option<Stop>,
+    passed: Option<Explosion>,
+    accumulator: f64,
+    last_h: f64,
+    /// Under a constraint solver, the springs' energy by the tensions it applied last (the
+    /// watched quantity's spring term, [`World::solver_spring_energy`]), J.
+    solver_spring: Option<f64>,
+}
+
 /// Buffers reused by every step: nothing is allocated inside a step.
 #[derive(Default)]
 struct Scratch {
@@ -413,6 +430,57 @@ impl World {
             self.solver.set_integrator(method.integrator());
             let after = self.measure().0;
             self.audit.redefine((after.total() + after.shadow) - (before.total() + before.shadow));
+        }
+    }
+
+    /// What the world carries between steps besides its state ([`Bookkeeping`]).
+    pub fn bookkeeping(&self) -> Bookkeeping {
+        Bookkeeping {
+            audit: self.audit.clone(),
+            stats: self.stats,
+            stop: self.stop.clone(),
+            passed: self.passed.clone(),
+            accumulator: self.accumulator,
+            last_h: self.last_h,
+            solver_spring: self.solver_spring_energy(),
+        }
+    }
+
+    /// [`World::bookkeeping`] into `out`, reusing its memory (a timeline's every frame: no
+    /// allocation while the world has not stopped).
+    pub fn bookkeeping_into(&self, out: &mut Bookkeeping) {
+        out.audit.clone_from(&self.audit);
+        out.stats = self.stats;
+        out.stop.clone_from(&self.stop);
+        out.passed.clone_from(&self.passed);
+        out.accumulator = self.accumulator;
+        out.last_h = self.last_h;
+        out.solver_spring = self.solver_spring_energy();
+    }
+
+    /// Back to an earlier moment of this run — the same model and particles: its time `t`, its
+    /// `y` and its [`Bookkeeping`] (the ledger, counters and verdict as they were; the audit
+    /// thresholds in use stay). The integrator starts afresh, as when the moment is loaded from a
+    /// scene file: a method without memory between steps then continues bit for bit as it did
+    /// from there; one with memory ([`Method::keeps_memory`]) restarts, as after a wall contact.
+    /// A fresh constraint solver measures the springs by their stretch until its first step: the
+    /// change of the watched quantity is a redefinition, booked as such.
+    pub fn rewind(&mut self, t: f64, y: &[f64], book: &Bookkeeping) {
+        assert_eq!(y.len(), self.state.y().len(), "a moment of the same particles");
+        self.state.y_mut().copy_from_slice(y);
+        self.state.t = t;
+        let thresholds = self.audit.settings;
+        self.audit.clone_from(&book.audit);
+        self.audit.settings = thresholds;
+        self.stats = book.stats;
+        self.stop.clone_from(&book.stop);
+        self.passed.clone_from(&book.passed);
+        self.accumulator = book.accumulator;
+        self.last_h = book.last_h;
+        self.solver.set_integrator(self.method.integrator());
+        if let Some(by_tension) = book.solver_spring {
+            let by_stretch = self.measure().0.spring;
+            self.audit.redefine(by_stretch - by_tension);
         }
     }
 

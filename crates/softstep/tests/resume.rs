@@ -4,7 +4,9 @@
 //! ([`Method::keeps_memory`]: adaptive controllers, the multistep history, the implicit methods'
 //! warm start) restart when a scene is loaded: a resumed run is then bit for bit the
 //! uninterrupted run with its integrator restarted at the save time (as after a wall contact or
-//! an edit), which this checks.
+//! an edit), which this checks. A world rewound to an earlier moment of its own run
+//! (`World::rewind`, the page's timeline) continues the same way, its ledger and counters as
+//! they were then.
 
 mod common;
 
@@ -58,5 +60,30 @@ fn a_resumed_run_gives_the_bits_of_the_uninterrupted_one() {
         };
         assert_eq!(resumed.state().hash_bits(), expected.state().hash_bits(), "{method}");
         assert_eq!(resumed.state().t, expected.state().t, "{method}");
+    }
+}
+
+#[test]
+fn a_rewound_run_replays_the_bits_and_the_verdict_it_had() {
+    let scene = common::wobbling_brick();
+    for &method in Method::ALL {
+        let mut world = world_of(&scene, method);
+        run(&mut world, 0.5);
+        let (t, y, book) = (world.state().t, world.state().y().to_vec(), world.bookkeeping());
+        let steps = world.stats().steps;
+        run(&mut world, 0.5);
+        let (hash, t_end) = (world.state().hash_bits(), world.state().t);
+        world.rewind(t, &y, &book);
+        assert_eq!(
+            (world.state().t, world.stats().steps),
+            (t, steps),
+            "{method}: back at the moment, its counters too"
+        );
+        run(&mut world, 0.5);
+        assert_eq!(world.state().t, t_end, "{method}");
+        assert!(world.stopped().is_none(), "{method}: no verdict the first run did not have");
+        if !method.keeps_memory() {
+            assert_eq!(world.state().hash_bits(), hash, "{method}: the same bits");
+        }
     }
 }

@@ -46,6 +46,10 @@ export interface MethodInfo {
   multistep: boolean;
   /** Springs as constraints in substeps (xpbd, pbd, soft-step): the substep settings apply. */
   substeps_inside: boolean;
+  /** Works on the springs themselves (the substep solvers and projective dynamics). */
+  position_based: boolean;
+  /** Projective dynamics: its local–global iterations per step apply. */
+  projective: boolean;
 }
 
 /** Methods with their facts (order, force evaluations per step, stability, summary …). */

@@ -1,6 +1,6 @@
 // The sandbox's parameters: what the user set on top of the scene's own values. They live in the
 // URL (?preset=gona-blow&method=rk4&maxStep=0.005 …) so a link restores the setup. Two kinds:
-// the page's own (preset, compare, budgetMs, userForce, keep), which stay when the scene changes,
+// the page's own (preset, compare, overlay, budgetMs, timelineMb, userForce, keep), which stay when the scene changes,
 // and edits of the scene (constants, integrator, step …), which belong to the scene on screen:
 // a new scene, a reset or "Restore scene defaults" drops them, unless `keep` is set.
 import type { Sim } from './index';
@@ -31,10 +31,16 @@ export interface Params {
   iterations?: number;
   pbdStiffness?: number;
   softStepRelax?: boolean;
+  /** Projective dynamics' local–global iterations per step (`StepControl::projective_iterations`). */
+  projectiveIterations?: number;
   /** Milliseconds of simulation work a frame may use (default FRAME_BUDGET_MS). */
   budgetMs?: number;
-  /** Compare mode: the methods run side by side (2 or 3). */
+  /** Compare mode: the methods run side by side (2 to 4). */
   compare?: string[];
+  /** Compare mode draws every run in one view as tinted ghosts instead of one viewport each. */
+  overlay?: boolean;
+  /** The timeline's memory bound, MB (default TIMELINE_MB; a small one keeps a test fast). */
+  timelineMb?: number;
   /** "Keep my settings when I switch scenes": the edits carry over to the next scene and through
    *  Reset (off unless set). */
   keep?: boolean;
@@ -44,6 +50,8 @@ export interface Params {
 export function pageOnly(p: Params): Params {
   const q: Params = { preset: p.preset };
   if (p.compare) q.compare = p.compare;
+  if (p.overlay) q.overlay = true;
+  if (p.timelineMb !== undefined) q.timelineMb = p.timelineMb;
   if (p.budgetMs !== undefined) q.budgetMs = p.budgetMs;
   if (p.userForce !== undefined) q.userForce = p.userForce;
   if (p.keep) q.keep = true;
@@ -73,6 +81,7 @@ export function sceneDefaults(sim: Sim, preset: string): Params {
     iterations: sim.constraintIterations(),
     pbdStiffness: sim.pbdStiffness(),
     softStepRelax: sim.softStepRelax(),
+    projectiveIterations: sim.projectiveIterations(),
   };
 }
 
@@ -89,6 +98,8 @@ export function edits(p: Params, defaults: Params): Params {
 }
 
 export const DEFAULT_PRESET = 'box-good';
+/** Most methods compare mode runs at once (one viewport each, 2×2). */
+export const MAX_COMPARED = 4;
 /** Newtons the arrow keys push with when the URL does not say. */
 export const DEFAULT_USER_FORCE = 1;
 
@@ -108,7 +119,9 @@ const NUMBER_KEYS = [
   'substeps',
   'iterations',
   'pbdStiffness',
+  'projectiveIterations',
   'budgetMs',
+  'timelineMb',
 ] as const;
 
 /** Reads parameters from a query string; unknown or malformed values are ignored. */
@@ -131,9 +144,11 @@ export function fromQuery(query: string): Params {
     if (parts.length === 3 && parts.every(Number.isFinite)) p.gravity = [parts[0], parts[1], parts[2]];
   }
   const compare = q.get('compare');
-  if (compare) p.compare = compare.split(',').filter(Boolean).slice(0, 3);
+  if (compare) p.compare = compare.split(',').filter(Boolean).slice(0, MAX_COMPARED);
   const keep = q.get('keep');
   if (keep === '1' || keep === 'true') p.keep = true;
+  const overlay = q.get('overlay');
+  if (overlay === '1' || overlay === 'true') p.overlay = true;
   return p;
 }
 
@@ -151,6 +166,7 @@ export function toQuery(p: Params): string {
   if (p.gravity) q.set('gravity', p.gravity.join(','));
   if (p.compare && p.compare.length > 1) q.set('compare', p.compare.join(','));
   if (p.keep) q.set('keep', '1');
+  if (p.overlay) q.set('overlay', '1');
   return q.toString();
 }
 
@@ -179,6 +195,7 @@ export function apply(sim: Sim, p: Params, method?: string): void {
       p.softStepRelax ?? sim.softStepRelax(),
     );
   }
+  if (p.projectiveIterations !== undefined) sim.setProjectiveIterations(p.projectiveIterations);
 }
 
 /** The steps-per-frame setting of a parameter: a whole number, 0 (paced by the clock) for 0 or

@@ -1,7 +1,10 @@
 // three.js rendering: the world box and a floor that takes the bodies' shadows; each body as a
 // shaded two-sided surface (the engine's faces: softstep::surface) coloured by strain, its
 // springs as lines coloured by strain (red: tension, blue: compression) and its particles as
-// points, each a toggle; the selected springs; compare-mode ghosts; and an orbit camera.
+// points, each a toggle; the selected springs; and an orbit camera. Compare mode draws each run in
+// its own viewport of the one canvas (a grid: 2 side by side, 3–4 as 2×2, one WebGL context,
+// scissored), all seen by the one camera — orbit, pan or zoom in any moves every one — or, as an
+// option, every run in one view as tinted ghosts (the overlay).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { particleStrain, positions, segments, strain, type Sim } from '../engine';
@@ -87,6 +90,8 @@ class Body {
   readonly surface: THREE.Mesh;
   readonly chosen: THREE.LineSegments;
   readonly shadow: THREE.Mesh;
+  /** Everything the body draws: hidden as one in the viewports of the other runs. */
+  readonly group = new THREE.Group();
   private surfaceColor = new Float32Array(0);
   /** Whether the body has faces to draw. */
   hasSurface = false;
@@ -154,7 +159,8 @@ class Body {
     this.chosen = new THREE.LineSegments(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0xffd84a, depthTest: false }));
     this.chosen.frustumCulled = false;
     this.chosen.renderOrder = 2;
-    scene.add(this.shadow, this.surface, this.lines, this.points, this.chosen);
+    this.group.add(this.shadow, this.surface, this.lines, this.points, this.chosen);
+    scene.add(this.group);
   }
 
   /** The floor the body's shadow falls on (none: no shadow). */
@@ -165,7 +171,7 @@ class Body {
   private floorY: number | null = null;
 
   dispose(scene: THREE.Scene): void {
-    scene.remove(this.points, this.lines, this.surface, this.chosen, this.shadow);
+    scene.remove(this.group);
     for (const o of [this.points, this.lines, this.surface, this.chosen, this.shadow]) {
       o.geometry.dispose();
       (o.material as THREE.Material).dispose();
@@ -262,6 +268,24 @@ const PINNED = new THREE.Color(0.6, 0.6, 0.6);
 const SELECTED = new THREE.Color(1.0, 0.85, 0.1);
 const SELECTED_2 = new THREE.Color(0.2, 1.0, 0.4);
 
+/** A viewport of the canvas, CSS pixels from its top-left corner. */
+export interface Cell {
+  x: number;
+  y: number;
+  w: number;
+  h: number;
+}
+
+/** The grid of `n` viewports over a `w` × `h` canvas: one, two side by side, three or four as 2×2
+ *  (the fourth cell of three left empty), whole pixels. */
+export function gridCells(n: number, w: number, h: number): Cell[] {
+  const cols = n > 1 ? 2 : 1;
+  const rows = n > 2 ? 2 : 1;
+  const cw = Math.floor(w / cols);
+  const ch = Math.floor(h / rows);
+  return Array.from({ length: Math.max(1, n) }, (_, k) => ({ x: (k % cols) * cw, y: Math.floor(k / cols) * ch, w: cw, h: ch }));
+}
+
 /** Particles spanning less than this fraction of the box's diagonal are framed on their own. */
 export const SMALL_IN_BOX = 0.05;
 
@@ -332,6 +356,10 @@ export class View {
   private sun = new THREE.DirectionalLight(0xffffff, 2.2);
   /** Height of the floor the shadows fall on (none without walls). */
   private floorY: number | null = null;
+  /** Viewports: one per body side by side (compare mode), else one for all. */
+  private grid = false;
+  /** The viewport the pointer last acted in (picking and `project` map through it). */
+  private active = 0;
 
   constructor(readonly canvas: HTMLCanvasElement) {
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: !softwareRenderer(), preserveDrawingBuffer: true });
@@ -375,15 +403,48 @@ export class View {
     const w = this.canvas.clientWidth || 800;
     const h = this.canvas.clientHeight || 600;
     this.renderer.setSize(w, h, false);
-    this.camera.aspect = w / h;
+    // Every viewport of the grid has the same shape: one camera serves them all.
+    const c = this.cells()[0];
+    this.camera.aspect = c.w / c.h;
     this.camera.updateProjectionMatrix();
   }
 
-  /** Sets how many bodies are drawn: one in normal mode, one tinted ghost per run in compare mode. */
-  setBodies(tints: (string | null)[]): void {
+  /** Sets the bodies drawn: one in normal mode; in compare mode one per run, either each in its
+   *  own viewport (`grid`, drawn as the single run is) or all in one view as tinted ghosts. */
+  setBodies(tints: (string | null)[], grid = false): void {
     for (const b of this.bodies) b.dispose(this.scene);
-    this.bodies = tints.map((t) => new Body(this.scene, t ? new THREE.Color(t) : null));
+    this.grid = grid && tints.length > 1;
+    this.bodies = tints.map((t) => new Body(this.scene, t && !this.grid ? new THREE.Color(t) : null));
     for (const b of this.bodies) b.setFloor(this.floorY);
+    this.active = 0;
+    this.resize();
+  }
+
+  /** The viewports (CSS pixels in the canvas): one per body in the grid, else the whole canvas. */
+  cells(): Cell[] {
+    const w = this.canvas.clientWidth || 800;
+    const h = this.canvas.clientHeight || 600;
+    return gridCells(this.grid ? this.bodies.length : 1, w, h);
+  }
+
+  /** The viewport under a canvas point (CSS pixels); it becomes the one `project` maps into. */
+  cellAt(px: number, py: number): number {
+    const cells = this.cells();
+    const k = cells.findIndex((c) => px >= c.x && px < c.x + c.w && py >= c.y && py < c.y + c.h);
+    this.active = k >= 0 ? k : 0;
+    return this.active;
+  }
+
+  /** Normalised device coordinates of a canvas point in its viewport. */
+  private ndc(px: number, py: number): THREE.Vector2 {
+    const c = this.cells()[this.cellAt(px, py)];
+    return new THREE.Vector2(((px - c.x) / c.w) * 2 - 1, 1 - ((py - c.y) / c.h) * 2);
+  }
+
+  /** Canvas position (CSS pixels) of a projected point, in the active viewport. */
+  private screen(v: THREE.Vector3): { x: number; y: number; behind: boolean } {
+    const c = this.cells()[this.active] ?? this.cells()[0];
+    return { x: c.x + ((v.x + 1) / 2) * c.w, y: c.y + ((1 - v.y) / 2) * c.h, behind: v.z > 1 };
   }
 
   /** Draws the world box (wireframe) and its floor, and frames the camera on a new scene (or
@@ -554,14 +615,32 @@ export class View {
 
   draw(sims: Sim[], selection: number[]): void {
     sims.forEach((s, k) => this.bodies[k]?.update(s, k === 0 ? selection : [], this.show));
-    this.renderer.render(this.scene, this.camera);
+    if (!this.grid) {
+      this.renderer.render(this.scene, this.camera);
+      return;
+    }
+    // One renderer, one context: each run in its scissored viewport, the others' bodies hidden.
+    const cells = this.cells();
+    const height = this.canvas.clientHeight || 600;
+    this.renderer.setClearColor(BACKGROUND);
+    this.renderer.clear();
+    this.renderer.setScissorTest(true);
+    cells.forEach((c, k) => {
+      this.bodies.forEach((b, j) => (b.group.visible = j === k));
+      // WebGL's viewport counts from the bottom.
+      this.renderer.setViewport(c.x, height - c.y - c.h, c.w, c.h);
+      this.renderer.setScissor(c.x, height - c.y - c.h, c.w, c.h);
+      this.renderer.render(this.scene, this.camera);
+    });
+    this.renderer.setScissorTest(false);
+    this.renderer.setViewport(0, 0, this.canvas.clientWidth || 800, height);
+    for (const b of this.bodies) b.group.visible = true;
   }
 
-  /** Screen position (CSS pixels) of a world point. */
+  /** Screen position (CSS pixels in the canvas) of a world point, in the viewport the pointer last
+   *  acted in (the main run's, until it does). */
   project(x: number, y: number, z: number): { x: number; y: number; behind: boolean } {
-    const v = new THREE.Vector3(x, y, z).project(this.camera);
-    const rect = this.canvas.getBoundingClientRect();
-    return { x: ((v.x + 1) / 2) * rect.width, y: ((1 - v.y) / 2) * rect.height, behind: v.z > 1 };
+    return this.screen(new THREE.Vector3(x, y, z).project(this.camera));
   }
 
   /** The particle of `sim` nearest to the cursor (CSS pixels in the canvas), within `radius` px. */
@@ -569,7 +648,7 @@ export class View {
     const p = positions(sim);
     const n = p.length / 3;
     const v = new THREE.Vector3();
-    const rect = this.canvas.getBoundingClientRect();
+    this.cellAt(px, py);
     // With the surface drawn, particles hidden behind it are not picked: only those no farther
     // from the camera than the surface under the cursor (and a little depth into it).
     const limit = this.surfaceDistance(px, py);
@@ -580,10 +659,10 @@ export class View {
     for (let i = 0; i < n; i++) {
       v.set(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
       if (limit !== null && v.distanceTo(eye) > limit) continue;
-      v.project(this.camera);
-      if (v.z > 1) continue;
-      const dx = ((v.x + 1) / 2) * rect.width - px;
-      const dy = ((1 - v.y) / 2) * rect.height - py;
+      const s = this.screen(v.project(this.camera));
+      if (s.behind) continue;
+      const dx = s.x - px;
+      const dy = s.y - py;
       const d = dx * dx + dy * dy;
       if (d < bestD - 1e-9 || (Math.abs(d - bestD) < 1e-9 && v.z < bestDepth)) {
         best = i;
@@ -602,9 +681,8 @@ export class View {
     if (!body || !body.surface.visible) return null;
     const g = body.surface.geometry;
     g.computeBoundingSphere();
-    const rect = this.canvas.getBoundingClientRect();
     const ray = new THREE.Raycaster();
-    ray.setFromCamera(new THREE.Vector2((px / rect.width) * 2 - 1, 1 - (py / rect.height) * 2), this.camera);
+    ray.setFromCamera(this.ndc(px, py), this.camera);
     const hit = ray.intersectObject(body.surface, false)[0];
     return hit ? hit.distance + 0.1 * (g.boundingSphere?.radius ?? 0) : null;
   }
@@ -617,8 +695,8 @@ export class View {
     const m = seg.length / 6;
     const a = new THREE.Vector3();
     const b = new THREE.Vector3();
-    const rect = this.canvas.getBoundingClientRect();
-    const screen = (v: THREE.Vector3) => ({ x: ((v.x + 1) / 2) * rect.width, y: ((1 - v.y) / 2) * rect.height, behind: v.z > 1 });
+    this.cellAt(px, py);
+    const screen = (v: THREE.Vector3) => this.screen(v);
     let best = -1;
     let bestD = radius;
     for (let s = 0; s < m; s++) {
@@ -643,6 +721,7 @@ export class View {
     const p = positions(sim);
     const [l, r, t, b] = [Math.min(x0, x1), Math.max(x0, x1), Math.min(y0, y1), Math.max(y0, y1)];
     const out: number[] = [];
+    this.cellAt(x0, y0);
     for (let i = 0; i < p.length / 3; i++) {
       const s = this.project(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
       if (!s.behind && s.x >= l && s.x <= r && s.y >= t && s.y <= b) out.push(i);
@@ -652,10 +731,8 @@ export class View {
 
   /** The point under the cursor on the plane through `through` facing the camera (the view plane). */
   viewPlanePoint(px: number, py: number, through: THREE.Vector3): THREE.Vector3 | null {
-    const rect = this.canvas.getBoundingClientRect();
-    const ndc = new THREE.Vector2((px / rect.width) * 2 - 1, 1 - (py / rect.height) * 2);
     const ray = new THREE.Raycaster();
-    ray.setFromCamera(ndc, this.camera);
+    ray.setFromCamera(this.ndc(px, py), this.camera);
     const normal = new THREE.Vector3();
     this.camera.getWorldDirection(normal);
     const plane = new THREE.Plane().setFromNormalAndCoplanarPoint(normal, through);

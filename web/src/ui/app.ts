@@ -1,10 +1,11 @@
-// The sandbox: owns the runs (one sim, or 2–3 in compare mode), the parameters and where the scene
+// The sandbox: owns the runs (one sim, or 2–4 in compare mode), the parameters and where the scene
 // came from, and loads scenes. Each job lives in its own part:
 //   loop.ts    the frame loop and its work budget (the engine steps; the page never does)
 //   panels.ts  the controls, the status lines and the plots
 //   stop.ts    the Kaboom panel (explosions) and the failure panel (a failed integrator)
 //   input.ts   mouse, keys and the selection's buttons
 //   files.ts   open, save, drag and drop
+//   timeline.ts  scrub back through the recorded moments, resume from one
 //   url.ts     the parameters in the URL
 import { build, positions, type Sim, type Source } from '../engine';
 import { apply, DEFAULT_PRESET, edits, pageOnly, sceneDefaults, type Params } from '../engine/params';
@@ -16,12 +17,13 @@ import { FrameLoop } from './loop';
 import { Panels } from './panels';
 import { Plot } from './plot';
 import { StopPanel } from './stop';
+import { Timeline } from './timeline';
 import { readUrl, SHARED_ORIGIN, writeUrl } from './url';
 
 export { FRAME_BUDGET_MS, MAX_STEPS_PER_FRAME } from './loop';
 
-/** Ghost colours of compare mode, one per run. */
-export const RUN_COLORS = ['#ff9f40', '#3fc1ff', '#d66bff'];
+/** Compare mode's colours, one per run: its plot curves, its viewport's label, its ghost. */
+export const RUN_COLORS = ['#ff9f40', '#3fc1ff', '#d66bff', '#8be36b'];
 
 export interface Run {
   sim: Sim;
@@ -57,6 +59,7 @@ export class App {
   readonly stops: StopPanel;
   readonly input: Input;
   readonly files: Files;
+  readonly timeline: Timeline;
 
   /** `shared`: the scene JSON of a shared link (url.ts), opened paused at the shared moment. */
   constructor(shared: string | null = null) {
@@ -74,6 +77,7 @@ export class App {
     this.stops = new StopPanel(this);
     this.input = new Input(this);
     this.files = new Files(this);
+    this.timeline = new Timeline(this);
     try {
       this.load(this.source);
       // A shared scene opens at the moment it was shared; Space runs it.
@@ -139,6 +143,7 @@ export class App {
     const defaults = sceneDefaults(sims[0], source.kind === 'preset' ? source.name : this.params.preset);
     try {
       sims.forEach((s, k) => apply(s, this.params, compare ? methodsWanted[k] : undefined));
+      this.timeline.bound(sims);
     } catch (e) {
       for (const s of sims) s.free();
       throw e;
@@ -148,13 +153,22 @@ export class App {
     this.defaults = defaults;
     this.generation++;
     this.runs = sims.map((sim, k) => ({ sim, color: RUN_COLORS[k], evals: sim.forceEvaluations(), accepted: sim.acceptedSteps() }));
-    this.view.setBodies(compare ? this.runs.map((r) => r.color) : [null]);
+    this.view.setBodies(compare ? this.runs.map((r) => r.color) : [null], !this.params.overlay);
     this.view.frameScene(this.sim.worldBox(), positions(this.sim));
     this.panels.resetPlots();
     this.stops.hide();
     this.loop.clearError();
     this.running = true;
     this.panels.sync(true);
+    this.writeUrl();
+  }
+
+  /** Compare mode's overlay on or off: every run in one view as ghosts, or one viewport each. */
+  setOverlay(on: boolean): void {
+    if (on) this.params.overlay = true;
+    else delete this.params.overlay;
+    if (this.runs.length > 1) this.view.setBodies(this.runs.map((r) => r.color), !on);
+    this.panels.sync();
     this.writeUrl();
   }
 

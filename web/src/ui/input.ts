@@ -311,6 +311,12 @@ export class Input {
       case 'f':
         app.frame();
         return true;
+      case ',':
+        app.timeline.stepBy(-1);
+        return true;
+      case '.':
+        app.timeline.stepBy(1);
+        return true;
       case 'Delete':
       case 'Backspace':
         this.deleteSelected();

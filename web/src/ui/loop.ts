@@ -98,6 +98,7 @@ export class FrameLoop {
     const simulated: number[] = [];
     let ms = 0;
     if (app.running) {
+      app.timeline.resuming();
       const runs = app.runs;
       const perRun = Math.max(
         1,

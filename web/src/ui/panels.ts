@@ -4,8 +4,21 @@
 import { energy, explosion, failure, methodInfo, methods, presetMenu, stats } from '../engine';
 import { predicted } from '../engine/diagnose';
 import { DEFAULT_USER_FORCE, stepsPerFrame } from '../engine/params';
+import type { Sim } from '../engine';
 import type { App } from './app';
 import { $, fixed, num } from './dom';
+
+/** The compare-mode method menus. */
+const CMP = ['cmp0', 'cmp1', 'cmp2', 'cmp3'];
+
+/** A run's own verdict in words: stable, Kaboom at its explosion's time, or failed. */
+export function verdict(sim: Sim): { kind: 'stable' | 'kaboom' | 'failed'; text: string } {
+  const e = explosion(sim);
+  if (e) return { kind: 'kaboom', text: `Kaboom at t = ${fixed(e.time, 2)} s` };
+  const f = failure(sim);
+  if (f) return { kind: 'failed', text: `failed at t = ${fixed(f.time, 2)} s (${f.kind})` };
+  return { kind: 'stable', text: 'stable' };
+}
 
 export class Panels {
   constructor(private readonly app: App) {
@@ -19,15 +32,15 @@ export class Panels {
     const names = presetMenu();
     if (!names.includes(params.preset)) names.push(params.preset);
     preset.replaceChildren(...names.map((n) => new Option(n, n)));
-    for (const id of ['method', 'cmp0', 'cmp1', 'cmp2']) {
+    for (const id of ['method', ...CMP]) {
       const sel = $<HTMLSelectElement>(id);
       const opts = methods().map((m) => new Option(m, m));
-      if (id === 'cmp2') opts.unshift(new Option('(none)', ''));
+      if (id === 'cmp2' || id === 'cmp3') opts.unshift(new Option('(none)', ''));
       sel.replaceChildren(...opts);
     }
-    const defaults = ['euler', 'midpoint', 'rk4'];
+    const defaults = ['euler', 'midpoint', 'rk4', ''];
     const cmp = params.compare ?? defaults;
-    ['cmp0', 'cmp1', 'cmp2'].forEach((id, k) => {
+    CMP.forEach((id, k) => {
       const sel = $<HTMLSelectElement>(id);
       const want = cmp[k] ?? (params.compare ? '' : defaults[k]);
       if ([...sel.options].some((o) => o.value === want)) sel.value = want;
@@ -67,9 +80,19 @@ export class Panels {
     set('pbdStiffness', s.pbdStiffness());
     $<HTMLInputElement>('softStepRelax').checked = s.softStepRelax();
     const info = methodInfo().find((m) => m.name === s.method());
-    // The substep knobs show while any run (compare mode: any compared method) substeps inside.
-    const substepping = new Set(methodInfo().filter((m) => m.substeps_inside).map((m) => m.name));
-    $('position-based').hidden = !app.runs.some((r) => substepping.has(r.sim.method()));
+    // The position-based knobs show while any run (compare mode: any compared method) needs them:
+    // the substep ones for the solvers that substep inside, the iterations for projective dynamics.
+    const facts = methodInfo();
+    const having = (key: 'substeps_inside' | 'projective') => {
+      const names = new Set(facts.filter((m) => m[key]).map((m) => m.name));
+      return app.runs.some((r) => names.has(r.sim.method()));
+    };
+    const substepping = having('substeps_inside');
+    const projective = having('projective');
+    $('position-based').hidden = !(substepping || projective);
+    $('substep-knobs').hidden = !substepping;
+    $('projective-knob').hidden = !projective;
+    set('projectiveIterations', s.projectiveIterations());
     const el = $('method-info');
     if (info) {
       const traits = [
@@ -87,6 +110,7 @@ export class Panels {
     this.omegaH();
     set('userForce', app.params.userForce ?? DEFAULT_USER_FORCE);
     $<HTMLInputElement>('compare').checked = app.runs.length > 1;
+    $<HTMLInputElement>('overlay').checked = !!app.params.overlay;
     $<HTMLInputElement>('keep-settings').checked = !!app.params.keep;
     $('run').textContent = app.running ? 'Pause' : 'Run';
     $('scene-info').textContent = `${s.name}: ${s.particleCount()} particles, ${s.springCount()} springs`;
@@ -144,7 +168,7 @@ export class Panels {
       app.setParam({ method: m });
       app.plots.energy.clear();
     });
-    for (const k of ['maxStep', 'timeScale', 'drag', 'restitution', 'friction', 'stiffness', 'damping', 'mouseStiffness', 'rtol', 'atol', 'substeps', 'iterations', 'pbdStiffness'] as const) {
+    for (const k of ['maxStep', 'timeScale', 'drag', 'restitution', 'friction', 'stiffness', 'damping', 'mouseStiffness', 'rtol', 'atol', 'substeps', 'iterations', 'pbdStiffness', 'projectiveIterations'] as const) {
       $(k).addEventListener('change', () => app.setParam({ [k]: num(k) }));
     }
     $('stepsPerFrame').addEventListener('change', () => {
@@ -175,6 +199,7 @@ export class Panels {
     $('step').addEventListener('click', () => {
       // One step of the max step, by the engine (World::step_once); the page pauses.
       app.running = false;
+      app.timeline.resuming();
       for (const r of app.runs) r.sim.stepOnce();
       app.stops.check();
       this.sync();
@@ -190,12 +215,13 @@ export class Panels {
     $('error-close').addEventListener('click', () => ($('error').hidden = true));
     const compareChanged = () => {
       const on = $<HTMLInputElement>('compare').checked;
-      const list = ['cmp0', 'cmp1', 'cmp2'].map((id) => $<HTMLSelectElement>(id).value).filter(Boolean);
+      const list = CMP.map((id) => $<HTMLSelectElement>(id).value).filter(Boolean);
       app.params.compare = on ? list : undefined;
       app.tryLoad(app.source);
     };
     $('compare').addEventListener('change', compareChanged);
-    for (const id of ['cmp0', 'cmp1', 'cmp2']) {
+    $('overlay').addEventListener('change', () => app.setOverlay($<HTMLInputElement>('overlay').checked));
+    for (const id of CMP) {
       $(id).addEventListener('change', () => {
         if ($<HTMLInputElement>('compare').checked) compareChanged();
       });
@@ -232,20 +258,53 @@ export class Panels {
     if (app.runs.length > 1) {
       $('legend').innerHTML = app.runs
         .map((r) => {
-          const e = explosion(r.sim);
-          const f = e ? null : failure(r.sim);
-          const why = e
-            ? ` — exploded at t = ${fixed(e.time, 2)} s`
-            : f
-              ? ` — integrator failed at t = ${fixed(f.time, 2)} s (${f.kind})`
-              : '';
-          return `<span style="color:${r.color}">■ ${r.sim.method()}${why}</span>`;
+          const why = verdict(r.sim);
+          return `<span style="color:${r.color}">■ ${r.sim.method()}${why.kind === 'stable' ? '' : ` — ${why.text}`}</span>`;
         })
         .join('<br>');
     } else {
       $('legend').textContent = '';
     }
+    this.viewports();
+    app.timeline.sync();
     this.selection();
+  }
+
+  /** Compare mode's viewports: each framed, and labelled with its run's method, simulated time
+   *  and verdict — that run's own (the detector's word on it, never another run's). */
+  private viewports(): void {
+    const app = this.app;
+    const box = $('viewports');
+    const grid = app.runs.length > 1 && !app.params.overlay;
+    if (!grid) {
+      if (box.childElementCount) box.replaceChildren();
+      return;
+    }
+    const cells = app.view.cells();
+    if (box.childElementCount !== cells.length) {
+      box.replaceChildren(
+        ...cells.map(() => {
+          const cell = document.createElement('div');
+          cell.className = 'viewport';
+          const label = document.createElement('div');
+          label.className = 'viewport-label';
+          cell.append(label);
+          return cell;
+        }),
+      );
+    }
+    cells.forEach((c, k) => {
+      const cell = box.children[k] as HTMLElement;
+      const r = app.runs[k];
+      Object.assign(cell.style, { left: `${c.x}px`, top: `${c.y}px`, width: `${c.w}px`, height: `${c.h}px` });
+      const label = cell.firstElementChild as HTMLElement;
+      const why = verdict(r.sim);
+      label.textContent = `${r.sim.method()} · t = ${fixed(r.sim.time(), 2)} s · ${why.text}`;
+      label.className = `viewport-label ${why.kind}`;
+      label.style.borderColor = r.color;
+      label.dataset.method = r.sim.method();
+      label.dataset.verdict = why.kind;
+    });
   }
 
   /** The selection's line and the mass field: one particle's mass, or the mass they share (empty
@@ -323,14 +382,15 @@ export class Panels {
       return d > 0 ? simulated[k] / d : steps[k] > 0 ? simulated[k] / steps[k] : NaN;
     });
     if (app.runs.length > 1) {
-      e.push(app.runs.map((r) => r.sim.totalEnergy()));
+      e.push(app.runs.map((r) => r.sim.totalEnergy()), app.sim.time());
     } else {
       const t = energy(app.sim);
-      e.push([t.total, t.kinetic, t.gravity, t.spring, app.sim.editWork()]);
+      e.push([t.total, t.kinetic, t.gravity, t.spring, app.sim.editWork()], app.sim.time());
     }
-    step.push(meanH);
-    evals.push(evalDelta);
-    time.push([ms, app.loop.fps]);
+    const t = app.sim.time();
+    step.push(meanH, t);
+    evals.push(evalDelta, t);
+    time.push([ms, app.loop.fps], t);
     for (const p of Object.values(app.plots)) p.draw();
   }
 }

@@ -1,6 +1,8 @@
 import { num } from './dom';
 
-// A rolling line plot on a 2D canvas: a few named series, auto-scaled, newest sample on the right.
+// A rolling line plot on a 2D canvas: a few named series, auto-scaled, newest sample on the right;
+// each sample knows its simulated time, so the timeline's scrubbed moment shows as a cursor and a
+// run resumed from an earlier moment cuts the samples after it.
 export interface Series {
   name: string;
   color: string;
@@ -21,6 +23,10 @@ export class Plot {
   private ctx: CanvasRenderingContext2D;
   /** Samples pushed since the last clear. */
   private pushed = 0;
+  /** Simulated time of each sample kept, s. */
+  readonly times: number[] = [];
+  /** The timeline's scrubbed moment, s (null: at the live end). */
+  cursor: number | null = null;
 
   constructor(
     readonly canvas: HTMLCanvasElement,
@@ -39,12 +45,28 @@ export class Plot {
     for (const d of defs) this.series.push({ ...d, values: [] });
     this.markers.length = 0;
     this.pushed = 0;
+    this.times.length = 0;
+    this.cursor = null;
   }
 
   clear(): void {
     for (const s of this.series) s.values.length = 0;
     this.markers.length = 0;
     this.pushed = 0;
+    this.times.length = 0;
+    this.cursor = null;
+  }
+
+  /** Drops the samples after simulated time `t` (a run resumed from there) and the cursor. */
+  truncate(t: number): void {
+    let keep = this.times.length;
+    while (keep > 0 && this.times[keep - 1] > t) keep--;
+    const cut = this.times.length - keep;
+    for (const s of this.series) s.values.length = Math.min(s.values.length, keep);
+    this.times.length = keep;
+    this.pushed -= cut;
+    while (this.markers.length && this.markers[this.markers.length - 1].sample >= this.pushed) this.markers.pop();
+    this.cursor = null;
   }
 
   /** Marks the newest sample (it scrolls with the data, and goes when the data does). */
@@ -53,12 +75,14 @@ export class Plot {
     this.draw();
   }
 
-  /** Appends one sample to each series, in order (NaN leaves a gap). */
-  push(values: number[]): void {
+  /** Appends one sample to each series, in order (NaN leaves a gap), taken at simulated time `t`. */
+  push(values: number[], t = NaN): void {
     this.series.forEach((s, k) => {
       s.values.push(values[k] ?? NaN);
       if (s.values.length > this.capacity) s.values.shift();
     });
+    this.times.push(t);
+    if (this.times.length > this.capacity) this.times.shift();
     this.pushed++;
     while (this.markers.length && this.markers[0].sample < this.pushed - this.capacity) this.markers.shift();
   }
@@ -93,6 +117,18 @@ export class Plot {
       // Alternate rows, so two markers close together keep both labels readable.
       ctx.fillText(m.label, Math.max(0, x - ctx.measureText(m.label).width - 2), h - 16 - 11 * (k % 2));
     });
+    // The timeline's cursor: the last sample at or before the scrubbed moment.
+    if (this.cursor !== null) {
+      let i = this.times.length - 1;
+      while (i > 0 && !(this.times[i] <= this.cursor)) i--;
+      const x = w - (this.times.length - 1 - i) * (w / this.capacity);
+      ctx.strokeStyle = '#ffd84a';
+      ctx.lineWidth = 1.5;
+      ctx.beginPath();
+      ctx.moveTo(x, 14);
+      ctx.lineTo(x, h);
+      ctx.stroke();
+    }
     ctx.fillStyle = '#9aa3b2';
     ctx.fillText(this.title, 4, 11);
     if (!Number.isFinite(lo)) return;
