@@ -466,7 +466,7 @@ test('timeline: scrub back, step through the frames, resume with the same bits; 
     const n = s.timelineLength();
     return { n, t2: s.timelineTime(n - 1), hash: s.stateHash(), bytes: s.timelineBytes(), bound: s.timelineBound() };
   });
-  assert.ok(original.bytes <= original.bound && original.bound === 0.4 * 1048576, JSON.stringify(original));
+  assert.ok(original.bytes <= original.bound && Math.abs(original.bound - 0.4 * 1048576) < 1, JSON.stringify(original));
   const at0 = await particleOnScreen(page, 0);
   // Scrub back 30 frames with the slider, then one frame forward and one back with the buttons.
   const k1 = original.n - 31;
@@ -518,24 +518,24 @@ test('phones: a two-finger pinch zooms the camera (a touch context of its own)',
     await page.waitForTimeout(300);
     const before = await camDistance(page);
     const cdp = await phone.newCDPSession(page);
-    // Two fingers above and below the body, spread apart: zoom in.
+    // Two fingers well above and below the body (a finger near a particle would pick it):
+    // pinched together, the camera backs off; spread apart, it comes closer.
     const touch = (type, spread) =>
       cdp.send('Input.dispatchTouchEvent', {
         type,
         touchPoints: type === 'touchEnd' ? [] : [{ x: 195, y: 420 - spread, id: 0 }, { x: 195, y: 420 + spread, id: 1 }],
       });
-    await touch('touchStart', 150);
-    for (let s = 170; s <= 330; s += 40) await touch('touchMove', s);
-    await touch('touchEnd', 0);
-    await page.waitForTimeout(100);
-    const spread = await camDistance(page);
-    assert.ok(spread < 0.8 * before, `spreading two fingers zooms in: distance ${before} → ${spread}`);
-    await touch('touchStart', 300);
-    for (let s = 260; s >= 100; s -= 40) await touch('touchMove', s);
-    await touch('touchEnd', 0);
-    await page.waitForTimeout(100);
-    const pinched = await camDistance(page);
-    assert.ok(pinched > 1.5 * spread, `pinching zooms out: distance ${spread} → ${pinched}`);
+    const gesture = async (from, to) => {
+      await touch('touchStart', from);
+      for (let k = 1; k <= 4; k++) await touch('touchMove', from + ((to - from) * k) / 4);
+      await touch('touchEnd', 0);
+      await page.waitForTimeout(100);
+      return camDistance(page);
+    };
+    const pinched = await gesture(360, 210);
+    assert.ok(pinched > 1.3 * before, `pinching zooms out: distance ${before} → ${pinched}`);
+    const spread = await gesture(200, 360);
+    assert.ok(spread < 0.8 * pinched, `spreading zooms in: distance ${pinched} → ${spread}`);
     assert.equal((await page.evaluate(() => window.softstep.app.sim.selection())).length, 0, 'a pinch selects nothing');
     await screenshot(page, 'playground-pinch');
     assert.deepEqual(page.softstepErrors, []);

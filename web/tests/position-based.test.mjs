@@ -85,7 +85,7 @@ test('projective dynamics shows its iterations knob (not the substep ones), sets
   await page.selectOption('#method', 'xpbd');
   assert.deepEqual(await shown(), [true, true, false], 'xpbd: the substep knobs only');
   // A new scene runs with its own settings: no iterations carried over.
-  await page.selectOption('#preset', 'jello-3');
+  await page.selectOption('#preset', 'box-good');
   await page.waitForTimeout(100);
   assert.equal(await iterations(), 10);
   assert.doesNotMatch(await page.evaluate(() => location.search), /projectiveIterations/);
