@@ -191,6 +191,13 @@ impl Sim {
         self.timeline.seek(&mut self.world, i as usize)
     }
 
+    /// Resumes from the moment the world was put back to: the later moments are dropped now
+    /// (stepping does it too; a stopped world that will not step needs it said).
+    #[wasm_bindgen(js_name = timelineResume)]
+    pub fn timeline_resume(&mut self) {
+        self.timeline.truncate();
+    }
+
     /// Memory the timeline holds, bytes.
     #[wasm_bindgen(js_name = timelineBytes)]
     pub fn timeline_bytes(&self) -> f64 {

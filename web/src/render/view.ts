@@ -90,6 +90,8 @@ class Body {
   readonly surface: THREE.Mesh;
   readonly chosen: THREE.LineSegments;
   readonly shadow: THREE.Mesh;
+  /** The worst spring when the detector fired on this run, drawn over everything. */
+  readonly worst: THREE.LineSegments;
   /** Everything the body draws: hidden as one in the viewports of the other runs. */
   readonly group = new THREE.Group();
   private surfaceColor = new Float32Array(0);
@@ -159,8 +161,24 @@ class Body {
     this.chosen = new THREE.LineSegments(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0xffd84a, depthTest: false }));
     this.chosen.frustumCulled = false;
     this.chosen.renderOrder = 2;
-    this.group.add(this.shadow, this.surface, this.lines, this.points, this.chosen);
+    this.worst = new THREE.LineSegments(
+      new THREE.BufferGeometry().setAttribute('position', new THREE.BufferAttribute(new Float32Array(6), 3)),
+      new THREE.LineBasicMaterial({ color: 0xff3df2, depthTest: false }),
+    );
+    this.worst.visible = false;
+    this.worst.frustumCulled = false;
+    this.worst.renderOrder = 3;
+    this.group.add(this.shadow, this.surface, this.lines, this.points, this.chosen, this.worst);
     scene.add(this.group);
+  }
+
+  setWorst(a: THREE.Vector3 | null, b: THREE.Vector3 | null): void {
+    this.worst.visible = !!a && !!b;
+    if (!a || !b) return;
+    const attr = this.worst.geometry.attributes.position as THREE.BufferAttribute;
+    attr.setXYZ(0, a.x, a.y, a.z);
+    attr.setXYZ(1, b.x, b.y, b.z);
+    attr.needsUpdate = true;
   }
 
   /** The floor the body's shadow falls on (none: no shadow). */
@@ -172,7 +190,7 @@ class Body {
 
   dispose(scene: THREE.Scene): void {
     scene.remove(this.group);
-    for (const o of [this.points, this.lines, this.surface, this.chosen, this.shadow]) {
+    for (const o of [this.points, this.lines, this.surface, this.chosen, this.shadow, this.worst]) {
       o.geometry.dispose();
       (o.material as THREE.Material).dispose();
     }
@@ -351,8 +369,6 @@ export class View {
    *  springs and particles whatever these say. */
   show: Show = { surface: true, springs: false, particles: true, forces: false };
   private arrows: THREE.ArrowHelper[] = [];
-  /** The worst spring when the detector fired, drawn over everything. */
-  private worst: THREE.LineSegments;
   private sun = new THREE.DirectionalLight(0xffffff, 2.2);
   /** Height of the floor the shadows fall on (none without walls). */
   private floorY: number | null = null;
@@ -387,14 +403,6 @@ export class View {
       this.arrows.push(a);
       this.scene.add(a);
     }
-    this.worst = new THREE.LineSegments(
-      new THREE.BufferGeometry().setAttribute('position', new THREE.BufferAttribute(new Float32Array(6), 3)),
-      new THREE.LineBasicMaterial({ color: 0xff3df2, depthTest: false }),
-    );
-    this.worst.visible = false;
-    this.worst.frustumCulled = false;
-    this.worst.renderOrder = 3;
-    this.scene.add(this.worst);
     this.resize();
     window.addEventListener('resize', () => this.resize());
   }
@@ -590,14 +598,10 @@ export class View {
     return this.arrows.filter((a) => a.visible).length;
   }
 
-  /** Marks the spring between two points (the worst spring when the detector fired), or none. */
-  setWorst(a: THREE.Vector3 | null, b: THREE.Vector3 | null): void {
-    this.worst.visible = !!a && !!b;
-    if (!a || !b) return;
-    const attr = this.worst.geometry.attributes.position as THREE.BufferAttribute;
-    attr.setXYZ(0, a.x, a.y, a.z);
-    attr.setXYZ(1, b.x, b.y, b.z);
-    attr.needsUpdate = true;
+  /** Marks the spring between two points on body `k` (the worst spring when the detector fired
+   *  on that run: drawn in its own viewport only), or none. */
+  setWorst(a: THREE.Vector3 | null, b: THREE.Vector3 | null, k = 0): void {
+    this.bodies[k]?.setWorst(a, b);
   }
 
   /** Shows the mouse spring from the dragged particle to the cursor's point, or hides it. */
@@ -625,8 +629,11 @@ export class View {
     this.renderer.setClearColor(BACKGROUND);
     this.renderer.clear();
     this.renderer.setScissorTest(true);
+    const arrows = this.arrows.map((a) => a.visible);
     cells.forEach((c, k) => {
       this.bodies.forEach((b, j) => (b.group.visible = j === k));
+      // The force arrows are the main run's: drawn in its viewport only.
+      this.arrows.forEach((a, j) => (a.visible = arrows[j] && k === 0));
       // WebGL's viewport counts from the bottom.
       this.renderer.setViewport(c.x, height - c.y - c.h, c.w, c.h);
       this.renderer.setScissor(c.x, height - c.y - c.h, c.w, c.h);
@@ -635,6 +642,7 @@ export class View {
     this.renderer.setScissorTest(false);
     this.renderer.setViewport(0, 0, this.canvas.clientWidth || 800, height);
     for (const b of this.bodies) b.group.visible = true;
+    this.arrows.forEach((a, j) => (a.visible = arrows[j]));
   }
 
   /** Screen position (CSS pixels in the canvas) of a world point, in the viewport the pointer last

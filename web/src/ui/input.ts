@@ -77,11 +77,18 @@ export class Input {
     const sim = app.sim;
     const x = positions(sim);
     const at = (i: number) => new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
-    const e = sim.exploded() ? explosion(sim) : null;
-    const worst = e ? (e.reason.spring ?? sim.worstSpring()) : -1;
-    const ends = worst >= 0 || view.show.forces ? sim.springEnds() : null;
-    if (ends && worst >= 0 && 2 * worst + 1 < ends.length) view.setWorst(at(ends[2 * worst]), at(ends[2 * worst + 1]));
-    else view.setWorst(null, null);
+    // Each run's worst spring on its own body (compare mode: in its own viewport), only when the
+    // detector fired on that run.
+    this.app.runs.forEach((r, k) => {
+      const e = r.sim.exploded() ? explosion(r.sim) : null;
+      const worst = e ? (e.reason.spring ?? r.sim.worstSpring()) : -1;
+      const ends = worst >= 0 ? r.sim.springEnds() : null;
+      const p = positions(r.sim);
+      const end = (i: number) => new THREE.Vector3(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+      if (ends && 2 * worst + 1 < ends.length) view.setWorst(end(ends[2 * worst]), end(ends[2 * worst + 1]), k);
+      else view.setWorst(null, null, k);
+    });
+    const ends = view.show.forces ? sim.springEnds() : null;
     const text = $('forces-text');
     if (!view.show.forces || !ends) {
       view.setArrows([]);

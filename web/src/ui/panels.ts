@@ -381,13 +381,14 @@ export class Panels {
       r.accepted = now;
       return d > 0 ? simulated[k] / d : steps[k] > 0 ? simulated[k] / steps[k] : NaN;
     });
+    // Each sample at the simulated time of the run that got furthest (the timeline's clock).
+    const t = app.timeline.now();
     if (app.runs.length > 1) {
-      e.push(app.runs.map((r) => r.sim.totalEnergy()), app.sim.time());
+      e.push(app.runs.map((r) => r.sim.totalEnergy()), t);
     } else {
-      const t = energy(app.sim);
-      e.push([t.total, t.kinetic, t.gravity, t.spring, app.sim.editWork()], app.sim.time());
+      const terms = energy(app.sim);
+      e.push([terms.total, terms.kinetic, terms.gravity, terms.spring, app.sim.editWork()], t);
     }
-    const t = app.sim.time();
     step.push(meanH, t);
     evals.push(evalDelta, t);
     time.push([ms, app.loop.fps], t);

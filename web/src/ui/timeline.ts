@@ -92,10 +92,18 @@ export class Timeline {
     this.seek(this.position() + d);
   }
 
-  /** Before a frame steps the runs: a run resumed from an earlier moment cuts the plots there. */
+  /** The plots' clock: the simulated time of the run that got furthest (a run that stopped
+   *  early stays at its stop). */
+  now(): number {
+    return Math.max(...this.app.runs.map((r) => r.sim.time()));
+  }
+
+  /** Before a frame steps the runs: resumed from an earlier moment, every run drops the moments
+   *  after it (a stopped run too, which will not step again) and the plots are cut there. */
   resuming(): void {
     if (!this.scrubbed()) return;
-    const t = this.app.sim.time();
+    for (const r of this.app.runs) r.sim.timelineResume();
+    const t = this.now();
     for (const p of Object.values(this.app.plots)) p.truncate(t);
   }
 
@@ -111,7 +119,7 @@ export class Timeline {
     const t1 = ref.timelineTime(n - 1);
     const bytes = app.runs.reduce((sum, r) => sum + r.sim.timelineBytes(), 0);
     const bound = app.runs.reduce((sum, r) => sum + r.sim.timelineBound(), 0);
-    const at = this.scrubbed() ? `at t = ${fixed(ref.time(), 3)} s (Run resumes here) · ` : '';
+    const at = this.scrubbed() ? `at t = ${fixed(this.now(), 3)} s (Run resumes here) · ` : '';
     $('tl-text').textContent =
       `${at}${n} frames, t = ${fixed(t0, 2)}–${fixed(t1, 2)} s · ${num(bytes / 1048576, 3)} MB of ${num(bound / 1048576, 3)} MB`;
     $('tl-text').dataset.bytes = String(bytes);
