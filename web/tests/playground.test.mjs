@@ -174,7 +174,10 @@ test('cloth is a two-sided surface with a shadow on the floor', async () => {
   // its sides — this one or the other.
   const sided = async (side) => {
     await page.evaluate((side) => {
-      const m = window.softstep.app.view.scene.children.find((o) => o.isMesh && o.material.isMeshPhongMaterial).material;
+      let m = null;
+      window.softstep.app.view.scene.traverse((o) => {
+        if (!m && o.isMesh && o.material.isMeshPhongMaterial) m = o.material;
+      });
       m.side = side;
       m.needsUpdate = true;
     }, side);
@@ -407,6 +410,21 @@ test('compare side by side: one viewport per method, one camera for all, each la
     const px = await canvasPixels(page, c);
     assert.ok(px.bright > 20, `viewport ${k} draws its body (${px.bright} bright px)`);
   }
+  // The worst spring is marked (magenta) on the run that exploded, in its own viewport only.
+  const magenta = await page.evaluate((cs) => {
+    const src = document.getElementById('view');
+    const c = document.createElement('canvas');
+    [c.width, c.height] = [src.width, src.height];
+    const ctx = c.getContext('2d');
+    ctx.drawImage(src, 0, 0);
+    return cs.map((r) => {
+      const d = ctx.getImageData(r.x, r.y, r.w, r.h).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) if (d[i] > 200 && d[i + 1] < 120 && d[i + 2] > 200) n++;
+      return n;
+    });
+  }, two);
+  assert.ok(magenta[0] > 10 && magenta[1] === 0, `the exploded run's worst spring only in its viewport: ${magenta}`);
   const two_labels = await labels(page);
   assert.deepEqual(two_labels.map((l) => [l.method, l.verdict]), [['euler', 'kaboom'], ['rk4', 'stable']]);
   assert.match(two_labels[0].text, /^euler · t = 1[0-9]\.\d\d s · Kaboom at t = 1[0-9]\.\d\d s$/);
