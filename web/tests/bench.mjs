@@ -3,7 +3,8 @@
 // (each frame one World::run_steps: sim.runSteps in the page, the same call in native_bench),
 // timed per frame; (2) the live page at 10 steps per frame: simulation ms per frame measured in
 // the page (the least disturbed of five 8-second windows, each the median of its last 300
-// frames), and the frame rate headless Chromium reaches with its software renderer.
+// frames), and the frame rate headless Chromium reaches with its software renderer; (3) cloth-32
+// (1024 particles) drawn as its surface with the timeline recording every frame, the same way.
 import { execFileSync } from 'node:child_process';
 import { serve, launch, open, screenshot } from './harness.mjs';
 
@@ -79,6 +80,41 @@ try {
     await live.close();
   }
   const liveOut = windows.reduce((best, w) => (w.median < best.median ? w : best));
+
+  // A second live scene: cloth-32 (1024 particles) drawn as its surface, the timeline recording
+  // every frame (its memory read at the end). The least disturbed window counts.
+  const clothWindows = [];
+  for (let round = 0; round < LIVE_ROUNDS; round++) {
+    const live = await open(context, server.url, 'preset=cloth-32');
+    const start = await live.evaluate(() => {
+      window.__frames = 0;
+      const tick = () => {
+        window.__frames++;
+        requestAnimationFrame(tick);
+      };
+      requestAnimationFrame(tick);
+      return performance.now();
+    });
+    await live.waitForTimeout(LIVE_SECONDS * 1000);
+    const out = await live.evaluate(() => {
+      const { app } = window.softstep;
+      const s = app.sim;
+      return {
+        ms: app.plots.time.series[0].values.slice(),
+        frames: window.__frames,
+        now: performance.now(),
+        t: s.time(),
+        moments: s.timelineLength(),
+        timeline_mb: s.timelineBytes() / 1048576,
+      };
+    });
+    out.fps = out.frames / ((out.now - start) / 1000);
+    out.median = median(out.ms);
+    clothWindows.push(out);
+    if (round === LIVE_ROUNDS - 1) await screenshot(live, 'bench-cloth-32');
+    await live.close();
+  }
+  const cloth = clothWindows.reduce((best, w) => (w.median < best.median ? w : best));
   const liveFps = liveOut.fps;
   const freeFall = Math.min(90, FRAMES); // before the lattice reaches the floor (≈ 1 s)
 
@@ -110,12 +146,24 @@ try {
     page_window_medians: windows.map((w) => w.median),
     page_fps_headless_software: liveFps,
     page_simulated_seconds: liveOut.t,
+    cloth_32_surface_timeline: {
+      sim_ms_per_frame_median: cloth.median,
+      fps_headless_software: cloth.fps,
+      simulated_seconds: cloth.t,
+      timeline_frames: cloth.moments,
+      timeline_mb: cloth.timeline_mb,
+      window_fps: clothWindows.map((w) => w.fps),
+    },
   };
   console.log(JSON.stringify(report, null, 2));
   console.log(
     `jello-10 RK4 ×10/frame: wasm ${report.wasm_ms_per_frame.median.toFixed(2)} ms/frame median ` +
       `(native ${report.native_ms_per_frame.median.toFixed(2)}), wasm/native speed ${report.wasm_speed_vs_native_median.toFixed(2)}×; ` +
       `in the page ${report.page_sim_ms_per_frame.median.toFixed(2)} ms/frame median, ${liveFps.toFixed(1)} fps headless`,
+  );
+  console.log(
+    `cloth-32 surface, timeline recording: ${cloth.median.toFixed(2)} ms/frame median, ${cloth.fps.toFixed(1)} fps headless, ` +
+      `timeline ${cloth.moments} frames in ${cloth.timeline_mb.toFixed(1)} MB`,
   );
 } finally {
   await context.close();
