@@ -1,7 +1,9 @@
 // The sandbox as a playground (issue 15): the camera frames the body and follows it, bodies are
 // drawn as shaded surfaces, the editing tools (delete, undo, the mass field, duplicates refused)
-// and the shared link that restores a scene bit for bit. Each test looks at the result: the
-// pixels of the canvas, the DOM, the URL. Screenshots go to target/web-tests/.
+// and the shared link that restores a scene bit for bit; compare mode's viewports (one per
+// method, one camera, each run's own verdict); the timeline (a resumed run has the bits it had);
+// a two-finger pinch on a phone. Each test looks at the result: the pixels of the canvas (of each
+// viewport), the DOM, the URL. Screenshots go to target/web-tests/.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { canvasPixels, cells, countPixels, launch, open, particleOnScreen, screenshot, server, context, useBrowser } from './harness.mjs';
