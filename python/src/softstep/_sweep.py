@@ -78,9 +78,8 @@ class Table:
 def _csv(table: Table, f) -> None:
     w = csv.writer(f, lineterminator="\n")
     w.writerow(table.names)
-    cols = [table.columns[n] for n in table.names]
-    for row in zip(*cols):
-        w.writerow("" if v is None else v for v in row)
+    # The csv module writes None as an empty field: the rows go out as they are.
+    w.writerows(zip(*(table.columns[n] for n in table.names)))
 
 
 def _atomic(path, mode: str, write) -> None:

@@ -237,11 +237,13 @@ impl Sweep {
             return Err(spec_error(origin, "", format!("the grid has more than {MAX_CELLS} cells")));
         }
         // Each value on its own must give a valid scene (a combination is checked when its cell
-        // runs, with the same message).
+        // runs, with the same message). One axis writes the same places for every value, so one
+        // copy of the scene's JSON per axis serves all its values.
         for (s, scene) in sweep.scenes.iter().enumerate() {
             for (a, axis) in sweep.axes.iter().enumerate() {
+                let mut value = sweep.values[s].clone();
                 for &v in &axis.values {
-                    sweep.overridden(s, &[(a, v)]).map_err(|e| SceneError {
+                    sweep.check_override(&mut value, s, (a, v)).map_err(|e| SceneError {
                         path: format!(
                             "overrides.{} = {v} on scenes[{s}] ({}): {}",
                             axis.path, scene.name, e.path
@@ -296,32 +298,73 @@ impl Sweep {
     /// Scene `index` with the override values `set` (axis index, value) applied, validated by
     /// the engine (the file format's parser, then the scene's checks).
     fn overridden(&self, index: usize, set: &[(usize, f64)]) -> Result<Scene, SceneError> {
-        let scene = &self.scenes[index];
+        let scene = self.unchecked_override(index, set)?;
+        if !set.is_empty() {
+            scene.validate("").map_err(|e| SceneError { origin: self.override_origin(index, set), ..e })?;
+        }
+        Ok(scene)
+    }
+
+    /// Checks scene `index` with one override applied, written into `value` (its JSON, which
+    /// holds the axis' previous value or none).
+    fn check_override(
+        &self,
+        value: &mut Value,
+        index: usize,
+        (a, v): (usize, f64),
+    ) -> Result<(), SceneError> {
+        let path = &self.axes[a].path;
+        let n = serde_json::Number::from_f64(v).expect("override values are finite");
+        assign(value, path, &Value::Number(n))
+            .map_err(|p| spec_error(&self.origin, format!("overrides.{path}"), p))?;
+        match Scene::deserialize(&*value) {
+            Ok(scene) => scene.validate(""),
+            // Read again, from the scene itself, for the message with its path.
+            Err(_) => self.unchecked_override(index, &[(a, v)]).map(drop),
+        }
+        .map_err(|e| SceneError { origin: self.override_origin(index, &[(a, v)]), ..e })
+    }
+
+    /// The scene `index` with the values `set` (axis, value) applied, its fields read but the
+    /// scene not yet checked (what building its world checks). The error names the overrides.
+    fn unchecked_override(&self, index: usize, set: &[(usize, f64)]) -> Result<Scene, SceneError> {
         if set.is_empty() {
-            return Ok(scene.clone());
+            return Ok(self.scenes[index].clone());
         }
         let mut value = self.values[index].clone();
-        let mut label = Vec::new();
         for &(a, v) in set {
             let path = &self.axes[a].path;
             let n = serde_json::Number::from_f64(v).expect("override values are finite");
             assign(&mut value, path, &Value::Number(n))
                 .map_err(|p| spec_error(&self.origin, format!("overrides.{path}"), p))?;
-            label.push(format!("{path} = {v}"));
         }
-        let origin = format!("{} ({} with {})", self.origin, scene.name, label.join(", "));
-        let overridden: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
-            let path = e.path().to_string();
-            spec_error(&origin, if path == "." { String::new() } else { path }, e.into_inner().to_string())
-        })?;
-        overridden.validate(&origin)?;
-        Ok(overridden)
+        // Read without tracking the path (the cost of a cell in a large sweep); a failure is
+        // read again with it, for the message.
+        if let Ok(scene) = Scene::deserialize(&value) {
+            return Ok(scene);
+        }
+        let e = serde_path_to_error::deserialize::<_, Scene>(value).expect_err("it failed untracked");
+        let path = e.path().to_string();
+        Err(spec_error(
+            &self.override_origin(index, set),
+            if path == "." { String::new() } else { path },
+            e.into_inner().to_string(),
+        ))
+    }
+
+    /// "ORIGIN (SCENE with PATH = V, …)": where an overridden scene's problem is reported.
+    fn override_origin(&self, index: usize, set: &[(usize, f64)]) -> String {
+        let label: Vec<String> = set.iter().map(|&(a, v)| format!("{} = {v}", self.axes[a].path)).collect();
+        format!("{} ({} with {})", self.origin, self.scenes[index].name, label.join(", "))
     }
 
     /// The scene of `cell`: its scene with its override values applied and validated.
     pub fn cell_scene(&self, cell: &Cell) -> Result<Scene, SceneError> {
-        let set: Vec<(usize, f64)> = cell.overrides.iter().copied().enumerate().collect();
-        self.overridden(cell.scene, &set)
+        self.overridden(cell.scene, &Self::settings_of(cell))
+    }
+
+    fn settings_of(cell: &Cell) -> Vec<(usize, f64)> {
+        cell.overrides.iter().copied().enumerate().collect()
     }
 
     /// Runs one cell: its scene with its overrides, a run of [`Sweep::duration`] at its step with
@@ -329,9 +372,17 @@ impl Sweep {
     /// makes an invalid scene is an error naming them.
     pub fn row(&self, cell: &Cell) -> Result<Row, SceneError> {
         let started = Instant::now();
-        let scene = self.cell_scene(cell)?;
+        // Building the world checks the scene: once per cell.
+        let set = Self::settings_of(cell);
+        let scene = self.unchecked_override(cell.scene, &set)?;
         let origin = format!("{} ({})", self.origin, scene.name);
-        let mut world = scene.world(&origin)?;
+        let mut world = scene.world(&origin).map_err(|e| {
+            if set.is_empty() {
+                e
+            } else {
+                SceneError { origin: self.override_origin(cell.scene, &set), ..e }
+            }
+        })?;
         world.set_method(cell.integrator);
         world
             .set_step_control(StepControl { max_step: cell.dt, ..*world.step_control() })
