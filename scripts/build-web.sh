@@ -22,12 +22,15 @@ if [ "$(wasm-bindgen --version 2>/dev/null || true)" != "wasm-bindgen $bindgen_v
   cargo install wasm-bindgen-cli --version "$bindgen_version"
 fi
 
-echo "build-web: building the engine for wasm32"
-cargo build --release -p softstep-wasm --target wasm32-unknown-unknown
+# WASM_PROFILE: release (the page as shipped: make demo, make bench-web) or ci (make test: the
+# same bits, built in a fraction of the time, without LTO).
+profile="${WASM_PROFILE:-release}"
+echo "build-web: building the engine for wasm32 ($profile)"
+cargo build --profile "$profile" -p softstep-wasm --target wasm32-unknown-unknown
 pkg="web/src/wasm/pkg"
 rm -rf "$pkg"
 wasm-bindgen --target web --out-dir "$pkg" --out-name softstep \
-  target/wasm32-unknown-unknown/release/softstep_wasm.wasm
+  "target/wasm32-unknown-unknown/$profile/softstep_wasm.wasm"
 
 cd web
 if [ ! -d node_modules ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then

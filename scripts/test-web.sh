@@ -16,7 +16,8 @@ if [ ! -x /usr/bin/chromium ]; then
 fi
 
 if [ "${SKIP_WEB_BUILD:-0}" != 1 ]; then
-  scripts/build-web.sh
+  # The tests check bits and behaviour, not speed: the quick-to-build ci profile serves them.
+  WASM_PROFILE="${WASM_PROFILE:-ci}" scripts/build-web.sh
 fi
 echo "test-web: building the native side of the determinism test"
 # The native side builds with the `ci` profile `make test` already built (optimised, no LTO): the
