@@ -238,22 +238,41 @@ impl Sweep {
         }
         // Each value on its own must give a valid scene (a combination is checked when its cell
         // runs, with the same message). One axis writes the same places for every value, so one
-        // copy of the scene's JSON per axis serves all its values.
+        // copy of the scene's JSON per axis (per thread) serves all its values.
         for (s, scene) in sweep.scenes.iter().enumerate() {
             for (a, axis) in sweep.axes.iter().enumerate() {
-                let mut value = sweep.values[s].clone();
-                for &v in &axis.values {
-                    sweep.check_override(&mut value, s, (a, v)).map_err(|e| SceneError {
-                        path: format!(
-                            "overrides.{} = {v} on scenes[{s}] ({}): {}",
-                            axis.path, scene.name, e.path
-                        ),
-                        ..e
-                    })?;
-                }
+                sweep.check_axis(s, a).map_err(|(v, e)| SceneError {
+                    path: format!(
+                        "overrides.{} = {v} on scenes[{s}] ({}): {}",
+                        axis.path, scene.name, e.path
+                    ),
+                    ..e
+                })?;
             }
         }
         Ok(sweep)
+    }
+
+    /// Checks every value of axis `a` on scene `s`; the first bad value in the axis' order and its
+    /// error. The values are checked on the thread pool where there is one (the up-front check is
+    /// the serial part of a distributed sweep: 10,000 values cost about 0.1 s on one core), the
+    /// same first error whatever the thread count.
+    fn check_axis(&self, s: usize, a: usize) -> Result<(), (f64, SceneError)> {
+        let values = &self.axes[a].values;
+        let check = |json: &mut Value, v: f64| self.check_override(json, s, (a, v)).map_err(|e| (v, e));
+        #[cfg(feature = "parallel")]
+        if values.len() >= 256 {
+            use rayon::prelude::*;
+            return values
+                .par_iter()
+                .enumerate()
+                .map_init(|| self.values[s].clone(), |json, (k, &v)| check(json, v).map_err(|e| (k, e)))
+                .filter_map(Result::err)
+                .min_by_key(|(k, _)| *k)
+                .map_or(Ok(()), |(_, e)| Err(e));
+        }
+        let mut json = self.values[s].clone();
+        values.iter().try_for_each(|&v| check(&mut json, v))
     }
 
     /// The number of choices along each dimension: scenes, each axis, integrators, steps.
@@ -687,6 +706,25 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(e.path, "scenes[0]");
+    }
+
+    #[test]
+    fn the_first_bad_value_of_a_long_axis_is_the_one_named() {
+        // 2000 values (checked on the pool where there is one): -1 at 1200 and -5 at 1700.
+        let values: Vec<String> = (0..2000)
+            .map(|k| match k {
+                1200 => "-1".to_string(),
+                1700 => "-5".to_string(),
+                _ => format!("{}", 1 + k),
+            })
+            .collect();
+        let text = format!(
+            r#"{{"format": "softstep-sweep/1", "scenes": ["box-good"], "integrators": ["euler"],
+                "duration": 1, "overrides": {{"springs.stiffness": [{}]}}}}"#,
+            values.join(", ")
+        );
+        let e = spec(&text).unwrap_err();
+        assert!(e.path.contains("overrides.springs.stiffness = -1 "), "{e}");
     }
 
     #[test]
