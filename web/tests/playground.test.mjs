@@ -176,10 +176,7 @@ test('cloth is a two-sided surface with a shadow on the floor', async () => {
   // its sides — this one or the other.
   const sided = async (side) => {
     await page.evaluate((side) => {
-      let m = null;
-      window.softstep.app.view.scene.traverse((o) => {
-        if (!m && o.isMesh && o.material.isMeshPhongMaterial) m = o.material;
-      });
+      const m = window.softstep.app.view.bodies[0].surface.material;
       m.side = side;
       m.needsUpdate = true;
     }, side);

@@ -105,6 +105,20 @@ test('reproduction 5: "Keep going" lets it blow past the verdict, marks the plot
       return { t: controls.target.toArray(), d: camera.position.distanceTo(controls.target), lowest: lo };
     });
   const c0 = await camera();
+  // The camera's lowest target and its distance, frame by frame from here: an Euler explosion
+  // falls, then flies apart every way (its bounding box's centre comes back up once the spread
+  // dwarfs the fall), and a loaded machine draws few frames of the fall.
+  await page.evaluate(() => {
+    const { camera, controls } = window.softstep.app.view;
+    window.__lowestTarget = Infinity;
+    window.__closest = Infinity;
+    const watch = () => {
+      window.__lowestTarget = Math.min(window.__lowestTarget, controls.target.y);
+      window.__closest = Math.min(window.__closest, camera.position.distanceTo(controls.target));
+      requestAnimationFrame(watch);
+    };
+    requestAnimationFrame(watch);
+  });
   await page.click('#kaboom-keep');
   const after = await page.evaluate(() => ({
     running: window.softstep.app.running,
@@ -120,13 +134,13 @@ test('reproduction 5: "Keep going" lets it blow past the verdict, marks the plot
     return false;
   }, c0.lowest, { timeout: 30000 });
   // The body falls away with nothing to stop it: the camera goes with it (a frame or more later on
-  // a loaded machine) and backs off to keep it in sight.
+  // a loaded machine) and backs off to keep it in sight, never closing in.
   await page
-    .waitForFunction((y) => window.softstep.app.view.controls.target.y < y - 5, c0.t[1], { timeout: 30000 })
+    .waitForFunction((y) => window.__lowestTarget < y - 5, c0.t[1], { timeout: 30000 })
     .catch(() => {});
-  const c1 = await camera();
-  assert.ok(c1.t[1] < c0.t[1] - 5, `the camera follows the falling body: target y ${c0.t[1]} → ${c1.t[1]}`);
-  assert.ok(c1.d >= c0.d, `the camera never closes in: ${c0.d} → ${c1.d}`);
+  const seen = await page.evaluate(() => ({ lowest: window.__lowestTarget, closest: window.__closest }));
+  assert.ok(seen.lowest < c0.t[1] - 5, `the camera follows the falling body: target y ${c0.t[1]} → lowest ${seen.lowest}`);
+  assert.ok(seen.closest >= c0.d * (1 - 1e-9), `the camera never closes in: ${c0.d} → ${seen.closest}`);
   // On, at many steps a frame so the overflow comes soon. The next stop must be the non-finite one
   // (no second Kaboom for the energy or the stretch the verdict already named).
   await page.evaluate(() => window.softstep.app.setParam({ stepsPerFrame: 2000 }));

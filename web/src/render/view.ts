@@ -60,7 +60,7 @@ export const MAX_ARROWS = 24;
 const STRAIN_GAIN = 5;
 const SURFACE_BASE = new THREE.Color(0.78, 0.8, 0.84);
 const FLOOR = 0x2a3140;
-/** Where the sun is, seen from the box's centre (in half box sizes); the shadows fall along it. */
+/** The direction towards the sun (any length): the surfaces' light comes from it, their shadows fall away from it. */
 const SUN = new THREE.Vector3(0.35, 3, 0.6);
 
 // The floor shadow: the surface flattened onto the floor along the sun's direction (a planar
@@ -80,6 +80,56 @@ const shadowVertex = /* glsl */ `
 const shadowFragment = /* glsl */ `
   void main() { gl_FragColor = vec4(0.083, 0.1, 0.135, 1.0); }
 `;
+// The surface's light: a sky/ground hemisphere and the sun (from SUN), Lambertian as three.js's
+// lights shade (irradiance × albedo / π, in linear colour), computed per vertex for both sides
+// of each face, the side facing the camera chosen per pixel. Per-pixel lighting (three's Phong)
+// made the surface the frame's whole cost on a software rasteriser (jello-10 filling half of a
+// 1280×800 view: 6 fps with it, 14 without the surface, on the loaded 2-core test machine); the
+// lattices' faces are small, so per-vertex light looks the same.
+const surfaceVertex = /* glsl */ `
+  uniform vec3 sunDir;
+  uniform vec3 sunColor;
+  uniform vec3 sky;
+  uniform vec3 ground;
+  uniform vec3 tint;
+  uniform float useTint;
+  varying vec3 vFront;
+  varying vec3 vBack;
+  vec3 lit(vec3 albedo, vec3 n) {
+    vec3 irradiance = mix(ground, sky, 0.5 * n.y + 0.5) + sunColor * max(dot(n, sunDir), 0.0);
+    return irradiance * albedo * 0.3183098861837907;
+  }
+  void main() {
+    vec3 n = normalize(mat3(modelMatrix) * normal);
+  #ifdef USE_COLOR
+    vec3 albedo = mix(color, tint, useTint);
+  #else
+    vec3 albedo = tint;
+  #endif
+    vFront = lit(albedo, n);
+    vBack = lit(albedo, -n);
+    gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+  }
+`;
+const surfaceFragment = /* glsl */ `
+  uniform float opacity;
+  varying vec3 vFront;
+  varying vec3 vBack;
+  void main() {
+    gl_FragColor = vec4(gl_FrontFacing ? vFront : vBack, opacity);
+    #include <colorspace_fragment>
+  }
+`;
+
+/** The surface shader's light uniforms (linear colours times intensities, as three's lights). */
+function surfaceLight(): Record<string, THREE.IUniform> {
+  return {
+    sunDir: { value: SUN.clone().normalize() },
+    sunColor: { value: new THREE.Color(0xffffff).multiplyScalar(2.2) },
+    sky: { value: new THREE.Color(0xdfe8ff).multiplyScalar(1.1) },
+    ground: { value: new THREE.Color(0x30343c).multiplyScalar(1.1) },
+  };
+}
 const TENSION = new THREE.Color(1.0, 0.25, 0.2);
 const COMPRESSION = new THREE.Color(0.25, 0.5, 1.0);
 
@@ -131,14 +181,18 @@ class Body {
     });
     this.lines = new THREE.LineSegments(new THREE.BufferGeometry(), lineMat);
     this.lines.frustumCulled = false;
-    const surfaceMat = new THREE.MeshPhongMaterial({
+    const surfaceMat = new THREE.ShaderMaterial({
+      vertexShader: surfaceVertex,
+      fragmentShader: surfaceFragment,
       vertexColors: tint === null,
-      color: tint ?? 0xffffff,
+      uniforms: {
+        ...surfaceLight(),
+        tint: { value: tint ?? new THREE.Color(1, 1, 1) },
+        useTint: { value: tint ? 1 : 0 },
+        opacity: { value: tint ? 0.55 : 1 },
+      },
       side: THREE.DoubleSide,
-      shininess: 25,
-      specular: 0x333333,
       transparent: tint !== null,
-      opacity: tint ? 0.55 : 1,
       depthWrite: tint === null,
       // Lines and points drawn on the surface stay visible on it.
       polygonOffset: true,
@@ -232,9 +286,15 @@ class Body {
     this.points.visible = show.particles || !this.hasSurface;
     // Zero-copy read of the engine's f64 positions; TypedArray.set converts to f32 for WebGL.
     this.pointPos.set(positions(sim));
-    sim.updateSpringBuffers();
-    this.linePos.set(segments(sim));
-    this.lineStrain.set(strain(sim));
+    // The spring buffers feed the lines, the surface's strain colours and the selected springs.
+    const chosen = sim.selectedSprings();
+    if (this.lines.visible || this.surface.visible || chosen.length > 0) sim.updateSpringBuffers();
+    if (this.lines.visible) {
+      this.linePos.set(segments(sim));
+      this.lineStrain.set(strain(sim));
+      this.lines.geometry.attributes.position.needsUpdate = true;
+      this.lines.geometry.attributes.strain.needsUpdate = true;
+    }
     const base = this.tint ?? new THREE.Color(0.95, 0.95, 0.95);
     for (let i = 0; i < n; i++) {
       let c = base;
@@ -251,8 +311,6 @@ class Body {
     });
     this.points.geometry.attributes.position.needsUpdate = true;
     this.points.geometry.attributes.color.needsUpdate = true;
-    this.lines.geometry.attributes.position.needsUpdate = true;
-    this.lines.geometry.attributes.strain.needsUpdate = true;
     if (this.surface.visible) {
       const ps = particleStrain(sim);
       const c = new THREE.Color();
@@ -267,12 +325,11 @@ class Body {
       g.attributes.color.needsUpdate = true;
       g.computeVertexNormals();
     }
-    this.updateChosen(sim);
+    this.updateChosen(sim, chosen);
   }
 
   /** The selected springs, drawn over everything. */
-  private updateChosen(sim: Sim): void {
-    const chosen = sim.selectedSprings();
+  private updateChosen(sim: Sim, chosen: Uint32Array): void {
     this.chosen.visible = chosen.length > 0;
     if (!chosen.length) return;
     const seg = segments(sim);
@@ -369,7 +426,6 @@ export class View {
    *  springs and particles whatever these say. */
   show: Show = { surface: true, springs: false, particles: true, forces: false };
   private arrows: THREE.ArrowHelper[] = [];
-  private sun = new THREE.DirectionalLight(0xffffff, 2.2);
   /** Height of the floor the shadows fall on (none without walls). */
   private floorY: number | null = null;
   /** Viewports: one per body side by side (compare mode), else one for all. */
@@ -386,8 +442,6 @@ export class View {
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.enableDamping = false;
     this.scene.add(this.world);
-    this.scene.add(new THREE.HemisphereLight(0xdfe8ff, 0x30343c, 1.1));
-    this.scene.add(this.sun, this.sun.target);
     this.mouseLine = new THREE.Line(
       new THREE.BufferGeometry().setAttribute('position', new THREE.BufferAttribute(new Float32Array(6), 3)),
       new THREE.LineBasicMaterial({ color: 0xffd84a }),
@@ -562,10 +616,6 @@ export class View {
       floor.position.y = floorY - 1e-3;
       this.world.add(floor);
       this.floorY = floorY;
-      // The sun high above the box.
-      const half = 0.5 * Math.max(box[0], box[1], box[2]);
-      this.sun.position.copy(SUN).multiplyScalar(half);
-      this.sun.target.position.set(0, 0, 0);
       const grid = new THREE.GridHelper(Math.max(box[0], box[2]), 10, 0x3c4556, 0x3c4556);
       grid.position.y = floorY;
       this.world.add(grid);
@@ -573,8 +623,6 @@ export class View {
       const grid = new THREE.GridHelper(10, 10, 0x3c4556, 0x3c4556);
       grid.position.y = center.y - 3;
       this.world.add(grid);
-      this.sun.position.copy(center).add(SUN);
-      this.sun.target.position.copy(center);
       this.floorY = null;
     }
     for (const b of this.bodies) b.setFloor(this.floorY);

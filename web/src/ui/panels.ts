@@ -20,6 +20,9 @@ export function verdict(sim: Sim): { kind: 'stable' | 'kaboom' | 'failed'; text:
   return { kind: 'stable', text: 'stable' };
 }
 
+/** Shortest wall time between two redraws of the plots while running, ms (about 20 a second). */
+export const PLOT_INTERVAL_MS = 50;
+
 export class Panels {
   constructor(private readonly app: App) {
     this.fillMenus();
@@ -232,6 +235,7 @@ export class Panels {
 
   status(): void {
     const app = this.app;
+    if (!app.running) this.drawPlots(true);
     const s = app.sim;
     const st = stats(s);
     const lines = [
@@ -392,6 +396,23 @@ export class Panels {
     step.push(meanH, t);
     evals.push(evalDelta, t);
     time.push([ms, app.loop.fps], t);
-    for (const p of Object.values(app.plots)) p.draw();
+    this.plotsStale = true;
+    this.drawPlots(false);
+  }
+
+  /** Wall time (performance.now) the plots were last drawn; unset until they are. */
+  private plotsDrawn = -Infinity;
+  /** Samples were taken since the plots were last drawn. */
+  private plotsStale = false;
+
+  /** Redraws the plots at most every PLOT_INTERVAL_MS while running (their four canvases cost
+   *  about as much as the simulation of a light scene on a software rasteriser, and a curve
+   *  moves a pixel or less a frame), and at once when `now` or once the run has stopped. */
+  drawPlots(now: boolean): void {
+    const wall = performance.now();
+    if (!this.plotsStale || (!now && this.app.running && wall - this.plotsDrawn < PLOT_INTERVAL_MS)) return;
+    this.plotsDrawn = wall;
+    this.plotsStale = false;
+    for (const p of Object.values(this.app.plots)) p.draw();
   }
 }
