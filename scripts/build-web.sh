@@ -19,7 +19,11 @@ fi
 export PATH="$HOME/.cargo/bin:$PATH"
 if [ "$(wasm-bindgen --version 2>/dev/null || true)" != "wasm-bindgen $bindgen_version" ]; then
   echo "build-web: installing wasm-bindgen-cli $bindgen_version"
-  cargo install wasm-bindgen-cli --version "$bindgen_version"
+  # Only the wasm-bindgen command is used: without the default TLS feature (rustls and its
+  # aws-lc C build, which only the test runner's downloads need), and built without LTO in
+  # parallel codegen units, the install takes a fraction of the time on a fresh machine.
+  CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 \
+    cargo install wasm-bindgen-cli --version "$bindgen_version" --no-default-features
 fi
 
 # WASM_PROFILE: release (the page as shipped: make demo, make bench-web) or ci (make test: the
