@@ -288,6 +288,10 @@ pub struct Model {
     /// (the world asks for them when it is built and after every edit, outside the step) and
     /// dropped by every change of the springs or the particles.
     blocks: OnceLock<SpringBlocks>,
+    /// The springs in colours for the position-based sweeps ([`SpringColours`]), made on first
+    /// use and dropped, like the blocks, by every change of the springs or the particles (and by
+    /// a renumbering of the constants' rows, which it copies).
+    colours: OnceLock<SpringColours>,
 }
 
 impl PartialEq for Model {
@@ -339,6 +343,130 @@ pub(crate) struct SpringBlock {
     /// The particles its springs touch lie in `lo..=hi`.
     pub lo: usize,
     pub hi: usize,
+}
+
+/// The springs grouped into colours of which no two springs share a particle, for the
+/// position-based sweeps ([`crate::ode::ConstraintSolver`]): greedy first-fit colouring in the
+/// model's order (each spring takes the lowest colour neither of its ends has yet; at most
+/// `2 d − 1` colours for a largest degree d), then the springs copied colour by colour, each
+/// colour in the model's order. A colour's projections touch disjoint particles, so they may run
+/// in any order or on any thread with the same bits; how many springs touch each particle (the
+/// Jacobi sweep's mass split) comes with them. A function of the springs alone.
+#[derive(Clone, Debug, Default)]
+pub struct SpringColours {
+    /// Every spring, colour by colour: its ends, its row of constants and its index in the model.
+    springs: Vec<ColouredSpring>,
+    /// Where each colour starts in `springs`, and its end last.
+    starts: Vec<usize>,
+    /// Per particle, the number of springs that touch it.
+    degree: Vec<u32>,
+    /// Per particle and colour word, the colours its springs took (scratch of the colouring).
+    taken: Vec<u64>,
+}
+
+/// A spring as [`SpringColours`] stores it: its ends, its row of constants, its model index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C)]
+pub(crate) struct ColouredSpring {
+    pub a: u32,
+    pub b: u32,
+    pub material: u32,
+    pub index: u32,
+}
+
+impl SpringColours {
+    /// Colours `springs` among `particles` particles (replacing what this value held).
+    pub fn rebuild(&mut self, springs: Springs<'_>, particles: usize) {
+        let packed = springs.packed();
+        self.degree.clear();
+        self.degree.resize(particles, 0);
+        for p in packed {
+            self.degree[p.a as usize] += 1;
+            self.degree[p.b as usize] += 1;
+        }
+        let most = self.degree.iter().copied().max().unwrap_or(0) as usize;
+        let words = (2 * most).div_ceil(64).max(1);
+        self.taken.clear();
+        self.taken.resize(particles * words, 0);
+        // Each spring's colour, then the springs sorted by colour (counting sort: stable).
+        let mut counts = std::mem::take(&mut self.starts);
+        counts.clear();
+        self.springs.clear();
+        self.springs.reserve(packed.len());
+        for p in packed {
+            let (ta, tb) = (p.a as usize * words, p.b as usize * words);
+            let colour = (0..words)
+                .find_map(|w| {
+                    let free = !(self.taken[ta + w] | self.taken[tb + w]);
+                    (free != 0).then(|| 64 * w + free.trailing_zeros() as usize)
+                })
+                .expect("2d - 1 colours suffice");
+            self.taken[ta + colour / 64] |= 1 << (colour % 64);
+            self.taken[tb + colour / 64] |= 1 << (colour % 64);
+            if counts.len() <= colour {
+                counts.resize(colour + 1, 0);
+            }
+            counts[colour] += 1;
+            // The colour rides in `index` until the sort below.
+            self.springs.push(ColouredSpring { a: p.a, b: p.b, material: p.material, index: colour as u32 });
+        }
+        // counts → starts (exclusive prefix sums), then each spring to its place.
+        let mut at = 0;
+        for c in counts.iter_mut() {
+            let n = *c;
+            *c = at;
+            at += n;
+        }
+        let mut next = counts.clone();
+        counts.push(at);
+        let unsorted = std::mem::take(&mut self.springs);
+        self.springs.resize(unsorted.len(), ColouredSpring { a: 0, b: 0, material: 0, index: 0 });
+        for (index, s) in unsorted.iter().enumerate() {
+            let slot = &mut next[s.index as usize];
+            self.springs[*slot] = ColouredSpring { index: index as u32, ..*s };
+            *slot += 1;
+        }
+        self.starts = counts;
+        self.taken = Vec::new();
+    }
+
+    fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.springs.capacity() * size_of::<ColouredSpring>()
+            + self.starts.capacity() * size_of::<usize>()
+            + self.degree.capacity() * size_of::<u32>()
+            + self.taken.capacity() * size_of::<u64>()
+    }
+
+    /// Number of springs.
+    pub fn len(&self) -> usize {
+        self.springs.len()
+    }
+
+    /// True when there are no springs.
+    pub fn is_empty(&self) -> bool {
+        self.springs.is_empty()
+    }
+
+    /// Number of colours.
+    pub fn colours(&self) -> usize {
+        self.starts.len().saturating_sub(1)
+    }
+
+    /// Colour `c`'s springs.
+    pub(crate) fn colour(&self, c: usize) -> &[ColouredSpring] {
+        &self.springs[self.starts[c]..self.starts[c + 1]]
+    }
+
+    /// How many springs touch each particle.
+    pub fn degree(&self) -> &[u32] {
+        &self.degree
+    }
+
+    /// The model indices of colour `c`'s springs, in the order they are swept.
+    pub fn colour_indices(&self, c: usize) -> impl Iterator<Item = usize> + '_ {
+        self.colour(c).iter().map(|s| s.index as usize)
+    }
 }
 
 impl SpringBlocks {
@@ -402,6 +530,7 @@ impl Model {
             recent: [u32::MAX; RECENT],
             env,
             blocks: OnceLock::new(),
+            colours: OnceLock::new(),
         })
     }
 
@@ -442,6 +571,7 @@ impl Model {
             return Err(ModelError::new("particles", "too many particles"));
         }
         self.blocks = OnceLock::new();
+        self.colours = OnceLock::new();
         self.mass.push(mass);
         self.inv_mass.push(if pinned { 0.0 } else { 1.0 / mass });
         Ok(i as u32)
@@ -452,6 +582,7 @@ impl Model {
         let s = self.springs.len();
         self.check_spring(s, &spring)?;
         self.blocks = OnceLock::new();
+        self.colours = OnceLock::new();
         let material = self.material(&spring);
         self.springs.push(PackedSpring { a: spring.a, b: spring.b, material });
         Ok(s as u32)
@@ -496,6 +627,7 @@ impl Model {
             p.material = self.material(&old[p.material as usize].spring(p.a, p.b));
         }
         self.springs = springs;
+        self.colours = OnceLock::new();
         self.materials.shrink_to_fit();
     }
 
@@ -576,6 +708,7 @@ impl Model {
         }
         self.check_spring(s, &spring)?;
         self.blocks = OnceLock::new();
+        self.colours = OnceLock::new();
         let material = self.material(&spring);
         self.springs[s] = PackedSpring { a: spring.a, b: spring.b, material };
         self.compact_materials(false);
@@ -592,6 +725,7 @@ impl Model {
             ));
         }
         self.blocks = OnceLock::new();
+        self.colours = OnceLock::new();
         let p = self.springs.remove(s);
         let spring = self.materials[p.material as usize].spring(p.a, p.b);
         self.compact_materials(false);
@@ -638,6 +772,7 @@ impl Model {
         keep(&mut self.inv_mass);
         self.springs.retain(|s| !gone[s.a as usize] && !gone[s.b as usize]);
         self.blocks = OnceLock::new();
+        self.colours = OnceLock::new();
         for s in &mut self.springs {
             s.a = map[s.a as usize].expect("kept");
             s.b = map[s.b as usize].expect("kept");
@@ -669,6 +804,7 @@ impl Model {
             ("springs", self.springs.capacity() * size_of::<PackedSpring>()),
             ("spring constants", self.materials.capacity() * size_of::<Material>()),
             ("spring blocks", blocks),
+            ("spring colours", self.colours.get().map_or(0, SpringColours::heap_bytes)),
         ]
     }
 
@@ -680,6 +816,16 @@ impl Model {
     /// The spring pass's blocks, made now if the springs changed since they were last asked for.
     pub(crate) fn spring_blocks(&self) -> &SpringBlocks {
         self.blocks.get_or_init(|| SpringBlocks::of(&self.springs, self.mass.len()))
+    }
+
+    /// The springs in colours ([`SpringColours`]), made now if the springs changed since they
+    /// were last asked for.
+    pub fn spring_colours(&self) -> &SpringColours {
+        self.colours.get_or_init(|| {
+            let mut c = SpringColours::default();
+            c.rebuild(self.springs(), self.mass.len());
+            c
+        })
     }
 
     /// Sets stiffness (N/m) and damping (N·s/m) of every spring, as the classic demo's dialog did.
@@ -722,6 +868,52 @@ mod tests {
 
     fn lattice_model(name: &str) -> Model {
         crate::presets::preset(name).unwrap().build(name).unwrap().0
+    }
+
+    #[test]
+    fn spring_colours_cover_every_spring_once_and_a_colour_never_shares_a_particle() {
+        let mut m = lattice_model("jello-6");
+        for edited in [false, true] {
+            if edited {
+                // An edit drops the colours; the next ask colours the new springs.
+                m.add_spring(Spring { a: 0, b: 7, rest_length: 0.3, stiffness: 1.0, damping: 0.0 }).unwrap();
+            }
+            let c = m.spring_colours().clone();
+            assert_eq!(c.len(), m.springs.len());
+            let mut seen = vec![false; m.springs.len()];
+            let mut degree = vec![0u32; m.len()];
+            for k in 0..c.colours() {
+                let mut touched = vec![false; m.len()];
+                let mut last = None;
+                for s in c.colour(k) {
+                    let p = m.springs[s.index as usize];
+                    assert_eq!(
+                        (s.a, s.b, s.material),
+                        (p.a, p.b, p.material),
+                        "a copy of spring {}",
+                        s.index
+                    );
+                    assert!(
+                        !std::mem::replace(&mut seen[s.index as usize], true),
+                        "spring {} twice",
+                        s.index
+                    );
+                    for end in [s.a, s.b] {
+                        assert!(
+                            !std::mem::replace(&mut touched[end as usize], true),
+                            "colour {k} shares {end}"
+                        );
+                        degree[end as usize] += 1;
+                    }
+                    assert!(last < Some(s.index), "colour {k} in the model's order");
+                    last = Some(s.index);
+                }
+            }
+            assert!(seen.iter().all(|&s| s), "every spring coloured");
+            assert_eq!(c.degree(), &degree[..]);
+            let most = *degree.iter().max().unwrap() as usize;
+            assert!(c.colours() < 2 * most, "{} colours for degree {most}", c.colours());
+        }
     }
 
     #[test]
