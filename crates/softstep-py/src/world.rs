@@ -10,6 +10,7 @@ use numpy::ndarray::{ArrayView2, Ix2};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use softstep::ode::ConstraintSolver;
 use softstep::report::{HullReport, RunReport};
 use softstep::world::Stop;
 
@@ -210,11 +211,14 @@ fn stop_dict<'py>(py: Python<'py>, stop: &Stop) -> PyResult<Bound<'py, PyDict>> 
 impl World {
     /// A world of `scene`, stepped with `integrator` (default: the scene's) at steps of `dt`
     /// seconds (default: the scene's `max_step`); `rtol` and `atol` set adaptive methods'
-    /// tolerances; `substeps`, `iterations`, `pbd_stiffness` and `soft_step_relax` the
-    /// position-based solvers' settings (the CLI's flags of the same names).
+    /// tolerances; `substeps`, `iterations`, `pbd_stiffness`, `soft_step_relax`,
+    /// `constraint_solver` (`"gauss-seidel"`, `"jacobi"`, `"coloured-gauss-seidel"`) and
+    /// `jacobi_relaxation` the position-based solvers' settings (the CLI's flags of the same
+    /// names).
     #[new]
     #[pyo3(signature = (scene, integrator = None, dt = None, rtol = None, atol = None, substeps = None,
-                        iterations = None, pbd_stiffness = None, soft_step_relax = None))]
+                        iterations = None, pbd_stiffness = None, soft_step_relax = None,
+                        constraint_solver = None, jacobi_relaxation = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         scene: &Scene,
@@ -226,6 +230,8 @@ impl World {
         iterations: Option<u32>,
         pbd_stiffness: Option<f64>,
         soft_step_relax: Option<bool>,
+        constraint_solver: Option<&str>,
+        jacobi_relaxation: Option<f64>,
     ) -> PyResult<Self> {
         let mut world = scene.scene.world(&scene.origin).map_err(scene_error)?;
         if let Some(name) = integrator {
@@ -239,6 +245,17 @@ impl World {
         control.constraint_iterations = iterations.unwrap_or(control.constraint_iterations);
         control.pbd_stiffness = pbd_stiffness.unwrap_or(control.pbd_stiffness);
         control.soft_step_relax = soft_step_relax.unwrap_or(control.soft_step_relax);
+        if let Some(name) = constraint_solver {
+            control.constraint_solver =
+                ConstraintSolver::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| {
+                    let names: Vec<_> = ConstraintSolver::ALL.iter().map(|c| c.name()).collect();
+                    argument_error(
+                        "constraint_solver",
+                        format!("must be one of {}, got {name:?}", names.join(", ")),
+                    )
+                })?;
+        }
+        control.jacobi_relaxation = jacobi_relaxation.unwrap_or(control.jacobi_relaxation);
         let field = |f: &str| match f {
             "max_step" => "dt".to_string(),
             "constraint_iterations" => "iterations".to_string(),

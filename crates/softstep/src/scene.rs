@@ -30,7 +30,8 @@ use serde::{Deserialize, Serialize};
 use crate::energy::AuditSettings;
 use crate::integrate::Method;
 use crate::model::{Environment, Model, Spring};
-use crate::ode::StepControl;
+use crate::ode::control::DEFAULT_JACOBI_RELAXATION;
+use crate::ode::{ConstraintSolver, StepControl};
 use crate::state::State;
 use crate::world::{Settings, World};
 
@@ -147,6 +148,27 @@ pub struct SimulationDef {
     /// goes on from there). Default 0 (not written when 0).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub time: f64,
+    /// How `xpbd` sweeps its constraints: `"gauss-seidel"`, `"jacobi"` or
+    /// `"coloured-gauss-seidel"` ([`crate::ode::ConstraintSolver`]). Default `"gauss-seidel"`
+    /// (not written when it is the default).
+    #[serde(default, skip_serializing_if = "is_gauss_seidel")]
+    pub constraint_solver: ConstraintSolver,
+    /// Over-relaxation ω of the Jacobi sweep, 0 < ω < 2 ([`StepControl::jacobi_relaxation`]).
+    /// Default 1.5 (not written when it is the default).
+    #[serde(default = "default_jacobi_relaxation", skip_serializing_if = "is_default_jacobi_relaxation")]
+    pub jacobi_relaxation: f64,
+}
+
+fn is_gauss_seidel(s: &ConstraintSolver) -> bool {
+    *s == ConstraintSolver::GaussSeidel
+}
+
+fn default_jacobi_relaxation() -> f64 {
+    DEFAULT_JACOBI_RELAXATION
+}
+
+fn is_default_jacobi_relaxation(w: &f64) -> bool {
+    w.to_bits() == DEFAULT_JACOBI_RELAXATION.to_bits()
 }
 
 fn is_zero(t: &f64) -> bool {
@@ -232,13 +254,20 @@ impl SimulationDef {
             energy_tolerance: s.audit.energy_tolerance,
             max_stretch: s.audit.max_stretch,
             time: 0.0,
+            constraint_solver: s.step.constraint_solver,
+            jacobi_relaxation: s.step.jacobi_relaxation,
         }
     }
 
     /// The engine's settings.
     pub fn settings(&self) -> Settings {
         Settings {
-            step: StepControl { max_step: self.max_step, ..StepControl::default() },
+            step: StepControl {
+                max_step: self.max_step,
+                constraint_solver: self.constraint_solver,
+                jacobi_relaxation: self.jacobi_relaxation,
+                ..StepControl::default()
+            },
             time_scale: self.time_scale,
             fixed_step: self.fixed_step,
             steps_per_frame: None,

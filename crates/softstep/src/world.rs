@@ -23,7 +23,9 @@ use crate::forces::{
 };
 use crate::integrate::Method;
 use crate::model::Model;
-use crate::ode::{check_positive, ControlError, SolveError, Solver, StepControl, StepError, StepReport};
+use crate::ode::{
+    check_positive, ConstraintSolver, ControlError, SolveError, Solver, StepControl, StepError, StepReport,
+};
 use crate::state::State;
 
 /// How many contact events one step may split into before the rest is resolved by projection.
@@ -267,6 +269,9 @@ impl World {
         settings.validate()?;
         let external = ExternalForces::default();
         model.spring_blocks(); // made here, not in the first step
+        if settings.step.constraint_solver != ConstraintSolver::GaussSeidel {
+            model.spring_colours(); // the same
+        }
         let (mut terms, totals, a) = measure(&model, &external, &state);
         let h = settings.step.max_step;
         terms.shadow = shadow_energy(method, &model, state.v(), &a, &totals, h);
@@ -342,6 +347,9 @@ impl World {
     /// now describe the edited world.
     fn book_edit(&mut self, before: EnergyTerms) {
         self.model.spring_blocks(); // made here, not in the next step
+        if self.solver.control().constraint_solver != ConstraintSolver::GaussSeidel {
+            self.model.spring_colours(); // the same
+        }
         let (after, totals) = self.measure();
         self.audit.book_edit(self.state.t, before, after, totals, &self.model, self.state.x());
         self.solver.restart();
@@ -397,6 +405,9 @@ impl World {
     pub fn set_settings(&mut self, settings: Settings) -> Result<(), ControlError> {
         settings.validate()?;
         self.solver.set_control(settings.step)?;
+        if settings.step.constraint_solver != ConstraintSolver::GaussSeidel {
+            self.model.spring_colours(); // made here, not in the next step
+        }
         if settings.step.max_step != self.last_h {
             // The modified energy is measured at the step in use: a new step redefines it here.
             let before = self.measure().0.shadow;

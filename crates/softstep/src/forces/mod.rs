@@ -280,6 +280,17 @@ impl DistanceConstraints for ParticleSystem<'_> {
         self.model.springs()
     }
 
+    fn spring_colours(&self) -> Option<&crate::model::SpringColours> {
+        Some(self.model.spring_colours())
+    }
+
+    fn for_spring_chunks(&self, len: usize, chunk: usize, work: &(dyn Fn(std::ops::Range<usize>) + Sync)) {
+        match self.parallel.as_deref() {
+            Some(p) => p.for_chunks(len, chunk, work),
+            None => work(0..len),
+        }
+    }
+
     fn external_accel(&mut self, _t: f64, x: &[f64], v: &[f64], a: &mut [f64]) {
         external_accelerations(
             self.model,

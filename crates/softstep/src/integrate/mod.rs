@@ -62,8 +62,8 @@ pub mod verlet;
 pub mod xpbd;
 
 pub use crate::ode::{
-    Capabilities, DistanceConstraints, ForceJacobian, Integrator, JacobianMode, Ode, SecondOrder, Start,
-    StepControl, StepError, StepReport, StepResult, Workspace,
+    Capabilities, ConstraintSolver, DistanceConstraints, ForceJacobian, Integrator, JacobianMode, Ode,
+    SecondOrder, Start, StepControl, StepError, StepReport, StepResult, Workspace,
 };
 
 use std::fmt;

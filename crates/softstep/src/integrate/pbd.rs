@@ -31,6 +31,8 @@
 //!   constraint); the explicit prediction of the other forces is symplectic Euler's.
 //! - Cost per step: `n × iterations` sweeps over the springs (a square root and a few flops each)
 //!   and `n` evaluations of the non-spring accelerations, like [`super::xpbd`].
+//! - Always the in-order sweep: [`StepControl::constraint_solver`] (Jacobi, coloured) is
+//!   `xpbd`'s and is ignored here.
 //!
 //! The world box, restitution and friction act inside every substep as for [`super::xpbd`]; the
 //! energy audit watches it like any other method (measuring the scene's spring energies with
@@ -58,7 +60,7 @@ impl Integrator for Pbd {
             h,
             control,
             ws,
-            |springs, inv_mass, _, x, _, _| project(springs, inv_mass, k, x),
+            |sys, _, x, _, _| project(sys.springs(), sys.inverse_masses(), k, x),
             |_, _, _, _, _| {},
         );
         Ok(StepReport::fixed(h))

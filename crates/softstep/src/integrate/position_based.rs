@@ -48,8 +48,8 @@ pub(crate) fn move_ends(x: &mut [f64], s: Spring, wa: f64, wb: f64, delta: f64, 
 ///
 /// 1. `v ← v + hₛ a_ext(x, v)`, `xₚ = x`, `x ← x + hₛ v` (the prediction);
 /// 2. the multipliers set to 0 and [`StepControl::constraint_iterations`] calls of `sweep`, one
-///    pass of the method over every spring: `sweep(springs, inverse masses, hₛ, x, xₚ, a
-///    multiplier per spring)`;
+///    pass of the method over every spring: `sweep(the system, hₛ, x, xₚ, a multiplier per
+///    spring)` (the system for its springs, inverse masses, colours and workers);
 /// 3. `v = (x − xₚ)/hₛ`;
 /// 4. the walls ([`DistanceConstraints::contacts`]: projection, restitution, friction), given the
 ///    predicted velocities that carried the points into them.
@@ -64,7 +64,7 @@ pub(crate) fn substeps(
     h: f64,
     control: &StepControl,
     ws: &mut Workspace,
-    mut sweep: impl FnMut(Springs<'_>, &[f64], f64, &mut [f64], &[f64], &mut [f64]),
+    mut sweep: impl FnMut(&dyn DistanceConstraints, f64, &mut [f64], &[f64], &mut [f64]),
     mut last: impl FnMut(Springs<'_>, f64, &[f64], &[f64], &[f64]),
 ) {
     let half = y.len() / 2;
@@ -87,7 +87,7 @@ pub(crate) fn substeps(
         }
         lambda.fill(0.0);
         for _ in 0..sweeps {
-            sweep(sys.springs(), sys.inverse_masses(), hs, x, prev, lambda);
+            sweep(&*sys, hs, x, prev, lambda);
         }
         if k + 1 == n {
             last(sys.springs(), hs, x, prev, lambda);

@@ -43,6 +43,40 @@ pub enum MinStepPolicy {
     Accept,
 }
 
+/// How the position-based solvers sweep their constraints ([`StepControl::constraint_solver`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ConstraintSolver {
+    /// Every constraint in the model's order, each from the positions the previous one left
+    /// (the default: the classic sweep, the bits of every scene before this setting existed).
+    #[default]
+    GaussSeidel,
+    /// Every constraint of a sweep from the same positions, the corrections summed per particle
+    /// and applied together at the sweep's end, each particle's mass split among its constraints
+    /// and over-relaxed by [`StepControl::jacobi_relaxation`] (Macklin et al. 2014, §4.2).
+    Jacobi,
+    /// Gauss–Seidel colour by colour: the constraints are grouped into colours of which no two
+    /// share a particle (computed once when the springs change), so a colour's projections are
+    /// independent (and shared among the threads).
+    ColouredGaussSeidel,
+}
+
+impl ConstraintSolver {
+    /// Every choice, in the order `--help` lists them.
+    pub const ALL: [ConstraintSolver; 3] =
+        [ConstraintSolver::GaussSeidel, ConstraintSolver::Jacobi, ConstraintSolver::ColouredGaussSeidel];
+
+    /// The name scene files and the command line use (`gauss-seidel`, `jacobi`,
+    /// `coloured-gauss-seidel`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ConstraintSolver::GaussSeidel => "gauss-seidel",
+            ConstraintSolver::Jacobi => "jacobi",
+            ConstraintSolver::ColouredGaussSeidel => "coloured-gauss-seidel",
+        }
+    }
+}
+
 /// Every step setting, in one place: the driver ([`super::Solver`]) and the world read only this.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -85,6 +119,22 @@ pub struct StepControl {
     /// position-based solvers (soft-step: its solve sweeps, before the relax pass). Default 1 (Macklin et al. 2019, "Small Steps": substeps, not
     /// iterations, buy accuracy).
     pub constraint_iterations: u32,
+    /// How `xpbd` sweeps its constraints: in order ([`ConstraintSolver::GaussSeidel`], the
+    /// default), all from the same positions ([`ConstraintSolver::Jacobi`]) or colour by colour
+    /// ([`ConstraintSolver::ColouredGaussSeidel`]). `pbd` and `soft-step` always sweep in order
+    /// (they ignore it). Scene files: `"constraint_solver": "jacobi"`.
+    #[serde(skip_serializing_if = "is_default_solver")]
+    pub constraint_solver: ConstraintSolver,
+    /// The over-relaxation ω of [`ConstraintSolver::Jacobi`] (unit-less, 0 < ω < 2). Each
+    /// particle's mass is split among the n springs that touch it (each sees mass m/n) and the
+    /// stiff part of every projection is scaled by ω: for rigid springs whose two ends have the
+    /// same n this is exactly the averaging of Macklin et al. 2014 (§4.2: a particle takes ω/n
+    /// of each correction), but it keeps a spring's compliance its own (averaging the positions
+    /// alone would make every spring n/ω times softer at one sweep per substep). Below 2 a sweep
+    /// cannot diverge (the split masses bound its largest eigenvalue by 1); 1 is plain averaging.
+    /// Default 1.5 (Macklin et al.'s). The other solvers ignore it.
+    #[serde(skip_serializing_if = "is_default_relaxation")]
+    pub jacobi_relaxation: f64,
     /// β of the embedded pairs' PI step-size controller (unit-less, 0 ≤ β ≤ 0.2: 0 is the
     /// elementary controller; Hairer warns of larger values). Default `None`: each method's own —
     /// 0.04 for bogacki-shampine and dormand-prince (DOPRI5's), 0 for dop853 (DOP853's).
@@ -126,6 +176,8 @@ impl Default for StepControl {
             linear_max_iterations: 1000,
             substeps: 10,
             constraint_iterations: 1,
+            constraint_solver: ConstraintSolver::GaussSeidel,
+            jacobi_relaxation: DEFAULT_JACOBI_RELAXATION,
             pi_beta: None,
             projective_iterations: 10,
             pbd_stiffness: 1.0,
@@ -134,6 +186,17 @@ impl Default for StepControl {
             contact_push_speed: 3.0,
         }
     }
+}
+
+/// The default [`StepControl::jacobi_relaxation`] (Macklin et al. 2014's ω = 1.5).
+pub const DEFAULT_JACOBI_RELAXATION: f64 = 1.5;
+
+fn is_default_solver(s: &ConstraintSolver) -> bool {
+    *s == ConstraintSolver::GaussSeidel
+}
+
+fn is_default_relaxation(w: &f64) -> bool {
+    w.to_bits() == DEFAULT_JACOBI_RELAXATION.to_bits()
 }
 
 /// Largest [`StepControl::pi_beta`] (Hairer's DOPRI5 and DOP853 refuse more as "curious input").
@@ -197,6 +260,13 @@ impl StepControl {
                     format!("must be a whole number from 1 to {MAX_SUBSTEP_SETTING}, got {n}"),
                 );
             }
+        }
+        if !(self.jacobi_relaxation > 0.0 && self.jacobi_relaxation < 2.0) {
+            let problem = format!(
+                "must be a number between 0 and 2, both excluded (2 and beyond can diverge), got {}",
+                self.jacobi_relaxation
+            );
+            return bad("jacobi_relaxation", problem);
         }
         check_fraction(self.pbd_stiffness).or_else(|p| bad("pbd_stiffness", p))?;
         if !(self.restitution_threshold.is_finite() && self.restitution_threshold >= 0.0) {

@@ -36,8 +36,8 @@ pub mod control;
 pub mod solver;
 
 pub use control::{
-    check_positive, check_positive_seconds, ControlError, MinStepPolicy, StepControl, Stiffness,
-    StiffnessMonitor,
+    check_positive, check_positive_seconds, ConstraintSolver, ControlError, MinStepPolicy, StepControl,
+    Stiffness, StiffnessMonitor,
 };
 pub use solver::{solve, Counters, SolveError, Solver};
 
@@ -94,6 +94,17 @@ pub trait DistanceConstraints {
     /// Writes the accelerations of everything but the springs (fields, drag, applied forces) at
     /// `(t, x, v)` into `a`, m/s² (0 for held points).
     fn external_accel(&mut self, t: f64, x: &[f64], v: &[f64], a: &mut [f64]);
+    /// The springs grouped into colours that share no particle ([`crate::model::SpringColours`]),
+    /// kept from one step to the next, for the Jacobi and coloured sweeps. Default `None`: a
+    /// solver that needs them colours the springs itself at every step.
+    fn spring_colours(&self) -> Option<&crate::model::SpringColours> {
+        None
+    }
+    /// Runs `work` over `0..len` cut into ranges of at most `chunk`, on the system's workers
+    /// (each range once, on any thread); the default runs `work(0..len)` on the calling thread.
+    fn for_spring_chunks(&self, len: usize, _chunk: usize, work: &(dyn Fn(std::ops::Range<usize>) + Sync)) {
+        work(0..len)
+    }
     /// Resolves the contacts of one substep of `hs` (s) with the system's boundaries, if it has
     /// any: `x` the positions the solver reached (moved back onto a boundary they crossed), `v`
     /// the velocities it took from the motion (replaced at a contact by the bounce or the stop,
