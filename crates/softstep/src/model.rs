@@ -463,9 +463,9 @@ impl SpringColours {
         &self.degree
     }
 
-    /// The model indices of colour `c`'s springs, in the order they are swept.
-    pub fn colour_indices(&self, c: usize) -> impl Iterator<Item = usize> + '_ {
-        self.colour(c).iter().map(|s| s.index as usize)
+    /// The model index of every spring, colour by colour, in the order they are swept.
+    pub fn in_order(&self) -> impl Iterator<Item = usize> + '_ {
+        self.springs.iter().map(|s| s.index as usize)
     }
 }
 

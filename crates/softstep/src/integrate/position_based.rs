@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use super::{DistanceConstraints, Method, Ode, StepControl, StepError, Workspace};
-use crate::model::{Spring, Springs};
+use crate::model::Spring;
 
 /// The point `i` of a flat coordinate array.
 #[inline]
@@ -54,7 +54,7 @@ pub(crate) fn move_ends(x: &mut [f64], s: Spring, wa: f64, wb: f64, delta: f64, 
 /// 4. the walls ([`DistanceConstraints::contacts`]: projection, restitution, friction), given the
 ///    predicted velocities that carried the points into them.
 ///
-/// After the last substep's sweeps, `last(springs, hₛ, x, xₚ, multipliers)` sees them (XPBD
+/// After the last substep's sweeps, `last(the system, hₛ, x, xₚ, multipliers)` sees them (XPBD
 /// keeps its tensions from there).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn substeps(
@@ -65,7 +65,7 @@ pub(crate) fn substeps(
     control: &StepControl,
     ws: &mut Workspace,
     mut sweep: impl FnMut(&dyn DistanceConstraints, f64, &mut [f64], &[f64], &mut [f64]),
-    mut last: impl FnMut(Springs<'_>, f64, &[f64], &[f64], &[f64]),
+    mut last: impl FnMut(&dyn DistanceConstraints, f64, &[f64], &[f64], &[f64]),
 ) {
     let half = y.len() / 2;
     let n = control.substeps.max(1);
@@ -90,7 +90,7 @@ pub(crate) fn substeps(
             sweep(&*sys, hs, x, prev, lambda);
         }
         if k + 1 == n {
-            last(sys.springs(), hs, x, prev, lambda);
+            last(&*sys, hs, x, prev, lambda);
         }
         carried.copy_from_slice(v);
         for ((vi, &xi), &pi) in v.iter_mut().zip(x.iter()).zip(prev.iter()) {

@@ -164,16 +164,28 @@ impl Integrator for Xpbd {
                 }
             }
         };
-        substeps(sys, y, t, h, control, ws, sweep, |springs, hs, x, prev, lambda| {
+        substeps(sys, y, t, h, control, ws, sweep, |sys, hs, x, prev, lambda| {
             // The elastic part of each multiplier's force: −λ/hₛ² less the Rayleigh damping
             // term kd ∇C·(x − xₚ)/hₛ (at convergence exactly ks C).
+            let springs = sys.springs();
             tensions.resize(springs.len(), 0.0);
-            for ((f, &l), s) in tensions.iter_mut().zip(lambda).zip(springs) {
+            let tension = |s: crate::model::Spring, l: f64| {
                 let (ia, ib) = (s.a as usize, s.b as usize);
                 let d = point(x, ia) - point(x, ib);
                 let moved = (point(x, ia) - point(prev, ia)) - (point(x, ib) - point(prev, ib));
                 let rate = if d.length() > 1e-12 { d.normalize().dot(moved) / hs } else { 0.0 };
-                *f = -l / (hs * hs) - s.damping * rate;
+                -l / (hs * hs) - s.damping * rate
+            };
+            if solver == ConstraintSolver::GaussSeidel {
+                for ((f, &l), s) in tensions.iter_mut().zip(lambda).zip(springs) {
+                    *f = tension(s, l);
+                }
+            } else {
+                // The coloured sweeps keep their multipliers in colour order.
+                let colours = sys.spring_colours().unwrap_or(own);
+                for (s, &l) in colours.in_order().zip(lambda) {
+                    tensions[s] = tension(springs.get(s), l);
+                }
             }
         });
         Ok(StepReport::fixed(h))
@@ -232,6 +244,16 @@ struct Shared {
     lambda: *mut f64,
 }
 
+impl Shared {
+    /// The same buffers with the multipliers from the `k`-th on.
+    ///
+    /// # Safety
+    /// `k` is within the multipliers.
+    unsafe fn from(self, k: usize) -> Shared {
+        Shared { lambda: self.lambda.add(k), ..self }
+    }
+}
+
 // SAFETY: see `Shared`; the workers of one colour write disjoint elements and the colours
 // follow one another (each `for_spring_chunks` returns when all its work is done).
 unsafe impl Send for Shared {}
@@ -262,12 +284,18 @@ fn coloured<const JACOBI: bool>(
     let x: *mut [f64; 3] = x.as_mut_ptr().cast();
     let out = if JACOBI { sums.as_mut_ptr().cast() } else { x };
     let shared = Shared { x: x.cast_const(), out, lambda: lambda.as_mut_ptr() };
+    let mut start = 0;
     for c in 0..colours.colours() {
         let springs = colours.colour(c);
         sys.for_spring_chunks(springs.len(), CHUNK_SPRINGS, &|range| {
-            // SAFETY: see `Shared` and the checks above.
-            unsafe { project_colour::<JACOBI>(&springs[range], rows, w, prev, shared) }
+            // SAFETY: see `Shared` and the checks above; the multipliers in colour order, the
+            // range's from its first spring's place.
+            unsafe {
+                let shared = shared.from(start + range.start);
+                project_range::<JACOBI>(&springs[range], rows, w, prev, shared)
+            }
         });
+        start += springs.len();
     }
     if JACOBI {
         // The positions as `out`, the sums as `x` (read and cleared).
@@ -292,12 +320,137 @@ unsafe fn add_sums(shared: Shared, range: std::ops::Range<usize>) {
     }
 }
 
+/// Projects `springs` (see [`project_colour`]) four at a time in lanes ([`project_four`]), the
+/// rest one at a time: the same operations in the same order either way, so the same bits
+/// whichever path (and whichever instruction set) runs a spring. With AVX the lanes are one
+/// register.
+///
+/// # Safety
+/// As [`project_colour`].
+unsafe fn project_range<const JACOBI: bool>(
+    springs: &[ColouredSpring],
+    rows: &[Row],
+    w: (&[f64], &[f64]),
+    prev: &[[f64; 3]],
+    shared: Shared,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        return project_range_avx::<JACOBI>(springs, rows, w, prev, shared);
+    }
+    project_range_lanes::<JACOBI>(springs, rows, w, prev, shared)
+}
+
+/// [`project_range_lanes`] compiled for AVX.
+///
+/// # Safety
+/// As [`project_colour`]; the CPU supports AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn project_range_avx<const JACOBI: bool>(
+    springs: &[ColouredSpring],
+    rows: &[Row],
+    w: (&[f64], &[f64]),
+    prev: &[[f64; 3]],
+    shared: Shared,
+) {
+    project_range_lanes::<JACOBI>(springs, rows, w, prev, shared)
+}
+
+/// # Safety
+/// As [`project_colour`].
+#[inline(always)]
+unsafe fn project_range_lanes<const JACOBI: bool>(
+    springs: &[ColouredSpring],
+    rows: &[Row],
+    w: (&[f64], &[f64]),
+    prev: &[[f64; 3]],
+    shared: Shared,
+) {
+    let mut quads = springs.chunks_exact(4);
+    let mut done = 0;
+    for quad in &mut quads {
+        project_four::<JACOBI>(quad.try_into().expect("four"), rows, w, prev, shared.from(done));
+        done += 4;
+    }
+    project_colour::<JACOBI>(quads.remainder(), rows, w, prev, shared.from(done));
+}
+
+/// Four springs of one colour in lanes: [`project_colour`]'s arithmetic, lane by lane.
+///
+/// # Safety
+/// As [`project_colour`].
+#[inline(always)]
+unsafe fn project_four<const JACOBI: bool>(
+    s: &[ColouredSpring; 4],
+    rows: &[Row],
+    (inv_mass, split): (&[f64], &[f64]),
+    prev: &[[f64; 3]],
+    shared: Shared,
+) {
+    let x = shared.x;
+    // Loops over the lanes, no closures or `array::map` (compiled without AVX, they might not
+    // inline into the AVX copy).
+    let mut m = [Row::default(); 4];
+    let (mut ia, mut ib) = ([0usize; 4], [0usize; 4]);
+    let (mut xa, mut xb, mut pa, mut pb) = ([[0.0; 4]; 3], [[0.0; 4]; 3], [[0.0; 4]; 3], [[0.0; 4]; 3]);
+    let (mut wa, mut wb, mut mass, mut lambda) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+    for l in 0..4 {
+        m[l] = rows[s[l].material as usize];
+        (ia[l], ib[l]) = (s[l].a as usize, s[l].b as usize);
+        let (qa, qb) = (*x.add(ia[l]), *x.add(ib[l]));
+        let (ra, rb) = (*prev.get_unchecked(ia[l]), *prev.get_unchecked(ib[l]));
+        for k in 0..3 {
+            (xa[k][l], xb[k][l], pa[k][l], pb[k][l]) = (qa[k], qb[k], ra[k], rb[k]);
+        }
+        (wa[l], wb[l]) = (*inv_mass.get_unchecked(ia[l]), *inv_mass.get_unchecked(ib[l]));
+        mass[l] =
+            if JACOBI { *split.get_unchecked(ia[l]) + *split.get_unchecked(ib[l]) } else { wa[l] + wb[l] };
+        lambda[l] = *shared.lambda.add(l);
+    }
+    let (mut d, mut n, mut mv) = ([[0.0; 4]; 3], [[0.0; 4]; 3], [[0.0; 4]; 3]);
+    let (mut len, mut inv, mut dot, mut dl) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+    for k in 0..3 {
+        for l in 0..4 {
+            d[k][l] = xa[k][l] - xb[k][l];
+            mv[k][l] = (xa[k][l] - pa[k][l]) - (xb[k][l] - pb[k][l]);
+        }
+    }
+    for l in 0..4 {
+        len[l] = (d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l]).sqrt();
+        inv[l] = 1.0 / len[l];
+    }
+    for k in 0..3 {
+        for l in 0..4 {
+            n[k][l] = d[k][l] * inv[l];
+        }
+    }
+    for l in 0..4 {
+        dot[l] = n[0][l] * mv[0][l] + n[1][l] * mv[1][l] + n[2][l] * mv[2][l];
+        let c = len[l] - m[l].rest_length;
+        dl[l] = (-c - m[l].alpha * lambda[l] - m[l].gamma * dot[l]) / (m[l].one_gamma * mass[l] + m[l].alpha);
+    }
+    for l in 0..4 {
+        if !(m[l].active && wa[l] + wb[l] > 0.0 && len[l] >= 1e-12) {
+            continue;
+        }
+        *shared.lambda.add(l) = lambda[l] + dl[l];
+        let (ta, tb) = (wa[l] * dl[l], wb[l] * dl[l]);
+        let (oa, ob) = (&mut *shared.out.add(ia[l]), &mut *shared.out.add(ib[l]));
+        for k in 0..3 {
+            oa[k] += ta * n[k][l];
+            ob[k] -= tb * n[k][l];
+        }
+    }
+}
+
 /// Projects `springs`, none of which shares a particle with another (one colour's, or a range
 /// of them).
 ///
 /// # Safety
 /// Every spring's ends are below the length of `shared.x`, `w.0` (and with `JACOBI`, `w.1`) and
-/// `shared.out`, its index below `shared.lambda`'s; no other thread touches these springs'
+/// `shared.out`; `shared.lambda` holds a multiplier for each of `springs`, in their order; no
+/// other thread touches these springs'
 /// particles or multipliers in `shared` meanwhile.
 #[inline(never)]
 unsafe fn project_colour<const JACOBI: bool>(
@@ -308,7 +461,7 @@ unsafe fn project_colour<const JACOBI: bool>(
     shared: Shared,
 ) {
     let x = shared.x;
-    for s in springs {
+    for (k, s) in springs.iter().enumerate() {
         let m = rows[s.material as usize];
         if !m.active {
             continue;
@@ -326,7 +479,7 @@ unsafe fn project_colour<const JACOBI: bool>(
         let moved = (xa - DVec3::from_array(*prev.get_unchecked(ia)))
             - (xb - DVec3::from_array(*prev.get_unchecked(ib)));
         let mass = if JACOBI { *split.get_unchecked(ia) + *split.get_unchecked(ib) } else { wa + wb };
-        let l = &mut *shared.lambda.add(s.index as usize);
+        let l = &mut *shared.lambda.add(k);
         let dl = (-c - m.alpha * *l - m.gamma * nrm.dot(moved)) / (m.one_gamma * mass + m.alpha);
         *l += dl;
         let (da, db) = (wa * dl * nrm, wb * dl * nrm);
