@@ -31,7 +31,7 @@
 //!   constraint); the explicit prediction of the other forces is symplectic Euler's.
 //! - Cost per step: `n × iterations` sweeps over the springs (a square root and a few flops each)
 //!   and `n` evaluations of the non-spring accelerations, like [`super::xpbd`].
-//! - Always the in-order sweep: [`StepControl::constraint_solver`] (Jacobi, coloured) is
+//! - Always the in-order sweep: [`StepControl::constraint_solver`](crate::ode::StepControl::constraint_solver) (Jacobi, coloured) is
 //!   `xpbd`'s and is ignored here.
 //!
 //! The world box, restitution and friction act inside every substep as for [`super::xpbd`]; the

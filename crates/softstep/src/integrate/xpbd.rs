@@ -17,7 +17,7 @@
 //!    `λ ← λ + Δλ`, `x_a ← x_a + w_a Δλ n`, `x_b ← x_b − w_b Δλ n`;
 //! 3. takes the velocity from the motion: `v = (x − xₚ)/hₛ`.
 //!
-//! The sweep of step 2 is [`StepControl::constraint_solver`]'s:
+//! The sweep of step 2 is [`StepControl::constraint_solver`](crate::ode::StepControl::constraint_solver)'s:
 //!
 //! - [`ConstraintSolver::GaussSeidel`] (the default): every spring in the model's order, each
 //!   from the positions the one before left — the paper's sweep. A serial chain: consecutive
@@ -27,25 +27,26 @@
 //!   colouring in the model's order, made once when the springs change). A colour's projections
 //!   are independent, so the processor overlaps them and the workers share them
 //!   ([`DistanceConstraints::for_spring_chunks`]); the bits do not depend on the thread count.
-//!   Another order of the same Gauss–Seidel iteration, so other bits than the in-order sweep's
-//!   and the same convergence (Jolt's soft bodies group their edges the same way,
-//!   `SoftBodySharedSettings::Optimize`). Like Jolt it multiplies by reciprocals
-//!   (`1/|d|`) where the in-order sweep divides.
+//!   Another order of the same Gauss–Seidel iteration: the same fixed point, other bits than
+//!   the in-order sweep's (a rate of convergence of its own; Jolt's soft bodies group their
+//!   edges the same way, `SoftBodySharedSettings::Optimize`). It multiplies by `1/|d|` where
+//!   the in-order sweep divides by `|d|` three times. Four springs of a colour go through
+//!   lanes (an AVX copy when the CPU has it), the same arithmetic in the same order, so the
+//!   same bits on every path.
 //! - [`ConstraintSolver::Jacobi`]: every spring from the positions at the sweep's start; the
 //!   corrections `w_a Δλ n` are summed per particle and added at its end. Alone that
 //!   overshoots (a particle takes the full correction of each of its n springs), so each
 //!   particle's mass is split among its springs (Tonge, Benevolenski & Voroshilov 2012, "Mass
 //!   splitting for jitter-free parallel rigid body simulation") and the split part
-//!   over-relaxed by ω ([`StepControl::jacobi_relaxation`], default 1.5): the denominator is
+//!   over-relaxed by ω ([`StepControl::jacobi_relaxation`](crate::ode::StepControl::jacobi_relaxation), default 1.5): the denominator is
 //!   `(1 + γ)(n_a w_a + n_b w_b)/ω + α̃`. For rigid springs with the same n at both ends that
 //!   is Macklin, Müller, Chentanez & Kim 2014 ("Unified Particle Physics for Real-Time
 //!   Applications", §4.2, constraint averaging: `ω/n` of each correction); unlike averaging the
 //!   positions alone it leaves λ and x consistent, so the compliance term α̃ keeps each spring's
 //!   own stiffness (a hanging mass stretches `m g α`, up to `O(hₛ² g)`). Convergent for
 //!   0 < ω < 2 (Gershgorin: the split masses bound the sweep's largest eigenvalue by 1), slower
-//!   per sweep than Gauss–Seidel (information crosses one spring per sweep): a jello at one
-//!   sweep per substep is visibly softer. Swept colour by colour for a fixed summation order
-//!   (the same bits for every thread count).
+//!   per sweep than Gauss–Seidel (a correction crosses one spring per sweep). Swept colour by
+//!   colour for a fixed summation order (the same bits for every thread count).
 //!
 //! - Order 1 (each substep is a symplectic-Euler prediction and an implicit-Euler-like
 //!   projection); with one sweep per substep the error falls with the substep count, the Small
@@ -58,8 +59,9 @@
 //!   accelerations; the world's own force pass at the start of the step (for the audit and the
 //!   contact prediction) is the one evaluation counted. The per-spring constants (`α̃`, `γ`,
 //!   `1 + γ`, the rest length) are computed once per step for each row of the model's constants
-//!   table, not per spring; nothing is allocated in a step once the scratch has grown. Measured
-//!   rates on jello-20 are in `docs/game-solvers.md`.
+//!   table, not per spring. Nothing is allocated in a step of the particle world once the
+//!   scratch has grown (it keeps the colours; a system that keeps none has them made again at
+//!   every step). Measured rates on jello-20 are in `docs/game-solvers.md`.
 //!
 //! The world box, restitution and friction act inside every substep
 //! ([`crate::collide::substep_contacts`]: no time-of-contact search, a restitution threshold
