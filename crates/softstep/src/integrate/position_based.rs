@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use super::{DistanceConstraints, Method, Ode, StepControl, StepError, Workspace};
-use crate::model::{Spring, Springs};
+use crate::model::Spring;
 
 /// The point `i` of a flat coordinate array.
 #[inline]
@@ -48,13 +48,13 @@ pub(crate) fn move_ends(x: &mut [f64], s: Spring, wa: f64, wb: f64, delta: f64, 
 ///
 /// 1. `v ← v + hₛ a_ext(x, v)`, `xₚ = x`, `x ← x + hₛ v` (the prediction);
 /// 2. the multipliers set to 0 and [`StepControl::constraint_iterations`] calls of `sweep`, one
-///    pass of the method over every spring: `sweep(springs, inverse masses, hₛ, x, xₚ, a
-///    multiplier per spring)`;
+///    pass of the method over every spring: `sweep(the system, hₛ, x, xₚ, a multiplier per
+///    spring)` (the system for its springs, inverse masses, colours and workers);
 /// 3. `v = (x − xₚ)/hₛ`;
 /// 4. the walls ([`DistanceConstraints::contacts`]: projection, restitution, friction), given the
 ///    predicted velocities that carried the points into them.
 ///
-/// After the last substep's sweeps, `last(springs, hₛ, x, xₚ, multipliers)` sees them (XPBD
+/// After the last substep's sweeps, `last(the system, hₛ, x, xₚ, multipliers)` sees them (XPBD
 /// keeps its tensions from there).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn substeps(
@@ -64,8 +64,8 @@ pub(crate) fn substeps(
     h: f64,
     control: &StepControl,
     ws: &mut Workspace,
-    mut sweep: impl FnMut(Springs<'_>, &[f64], f64, &mut [f64], &[f64], &mut [f64]),
-    mut last: impl FnMut(Springs<'_>, f64, &[f64], &[f64], &[f64]),
+    mut sweep: impl FnMut(&dyn DistanceConstraints, f64, &mut [f64], &[f64], &mut [f64]),
+    mut last: impl FnMut(&dyn DistanceConstraints, f64, &[f64], &[f64], &[f64]),
 ) {
     let half = y.len() / 2;
     let n = control.substeps.max(1);
@@ -87,10 +87,10 @@ pub(crate) fn substeps(
         }
         lambda.fill(0.0);
         for _ in 0..sweeps {
-            sweep(sys.springs(), sys.inverse_masses(), hs, x, prev, lambda);
+            sweep(&*sys, hs, x, prev, lambda);
         }
         if k + 1 == n {
-            last(sys.springs(), hs, x, prev, lambda);
+            last(&*sys, hs, x, prev, lambda);
         }
         carried.copy_from_slice(v);
         for ((vi, &xi), &pi) in v.iter_mut().zip(x.iter()).zip(prev.iter()) {
