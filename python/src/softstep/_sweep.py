@@ -160,12 +160,12 @@ def sweep(
     raises :class:`softstep.SceneError` naming the field before anything runs.
 
     Where the cells run: ``client`` (a ``dask.distributed.Client``) sends chunks of ``chunk``
-    cells to its workers; otherwise ``backend="threads"`` (default: the engine's thread pool,
-    ``workers`` threads, default every core), ``"processes"`` (a local process pool) or
-    ``"ray"`` (Ray tasks, when Ray is installed: the cluster ``ray.init`` connected to, else a
-    local one of ``workers`` CPUs started here). Ctrl-C
-    stops a local sweep between chunks. ``progress=True`` shows a tqdm bar. ``out``: also write
-    the table, as Parquet for a ``.parquet`` name, else CSV.
+    cells (default: two chunks a worker) to its workers; otherwise ``backend="threads"``
+    (default: the engine's thread pool, ``workers`` threads, default every core),
+    ``"processes"`` (a local process pool) or ``"ray"`` (Ray tasks, when Ray is installed: the
+    cluster ``ray.init`` connected to, else a local one of ``workers`` CPUs started here).
+    Ctrl-C stops a local sweep between chunks. ``progress=True`` shows a tqdm bar. ``out``: also
+    write the table, as Parquet for a ``.parquet`` name, else CSV.
     """
     s = _load(spec)
     n = len(s)
@@ -173,7 +173,10 @@ def sweep(
     started = time.perf_counter()
     if client is not None:
         nworkers = max(1, len(client.scheduler_info().get("workers", {})))
-        size = chunk or max(1, -(-n // (4 * nworkers)))
+        # Two chunks a worker (default): each task costs the scheduler a round trip and its rows
+        # a transfer back; on a 2-worker LocalCluster 10,000 box-good cells take 0.39 s in 2 or 4
+        # chunks against 0.41 in 8 and 0.43 in 16, and two still let a fast worker take over.
+        size = chunk or max(1, -(-n // (2 * nworkers)))
         text = s.to_json()
         shared = client.scatter(text, broadcast=True)
         futures = client.map(run_chunk, [shared] * len(_chunks(n, size)), _chunks(n, size), pure=False)
