@@ -4,7 +4,8 @@
 // value the engine refuses shows its message and changes nothing. Headless Debian Chromium
 // against web/dist; screenshot under target/web-tests/position-based.png. Compare mode runs rk4
 // beside xpbd at 20 substeps on the same scene, the knobs reachable while any run substeps.
-// Projective dynamics shows its own knob, its local–global iterations per step.
+// Projective dynamics shows its own knob, its local–global iterations per step. xpbd's constraint
+// solver (Gauss–Seidel, Jacobi, coloured Gauss–Seidel) is a menu there too.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { open, screenshot, server, context, useBrowser } from './harness.mjs';
@@ -28,6 +29,21 @@ test('the substep knobs show for the position-based solvers and set the engine',
     });
   assert.deepEqual(await engine(), { method: 'xpbd', substeps: 37, iterations: 3, k: 1, relax: true });
   assert.match(await page.evaluate(() => location.search), /substeps=37/);
+  // The constraint solver: the engine's setting, in the URL, a new scene's own again.
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.constraintSolver()), 'gauss-seidel');
+  await page.selectOption('#constraintSolver', 'jacobi');
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.constraintSolver()), 'jacobi');
+  assert.match(await page.evaluate(() => location.search), /constraintSolver=jacobi/);
+  await page.click('#step');
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.exploded()), false);
+  await page.selectOption('#preset', 'cloth-16');
+  assert.equal(await page.evaluate(() => window.softstep.app.sim.constraintSolver()), 'gauss-seidel', 'a new scene has its own solver');
+  assert.doesNotMatch(await page.evaluate(() => location.search), /constraintSolver/);
+  await page.selectOption('#method', 'xpbd');
+  await page.fill('#substeps', '37');
+  await page.press('#substeps', 'Enter');
+  await page.fill('#iterations', '3');
+  await page.press('#iterations', 'Enter');
   // The engine's check, the engine's message; the old value stays.
   await page.selectOption('#method', 'pbd');
   await page.fill('#pbdStiffness', '1.5');

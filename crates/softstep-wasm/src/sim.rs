@@ -384,6 +384,26 @@ impl Sim {
         Ok(())
     }
 
+    /// How xpbd sweeps its constraints: `gauss-seidel`, `jacobi` or `coloured-gauss-seidel`
+    /// (`StepControl::constraint_solver`).
+    #[wasm_bindgen(js_name = constraintSolver)]
+    pub fn constraint_solver(&self) -> String {
+        self.world.step_control().constraint_solver.name().to_string()
+    }
+
+    /// Sets how xpbd sweeps its constraints (one of [`Sim::constraint_solver`]'s names); kept
+    /// across method changes.
+    #[wasm_bindgen(js_name = setConstraintSolver)]
+    pub fn set_constraint_solver(&mut self, name: &str) -> Result<(), String> {
+        let solver = softstep::ode::ConstraintSolver::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| {
+            let names: Vec<_> = softstep::ode::ConstraintSolver::ALL.iter().map(|c| c.name()).collect();
+            format!("constraint solver: expected one of {}, got {name:?}", names.join(", "))
+        })?;
+        self.edit_settings(|s| s.step.constraint_solver = solver)?;
+        self.checkpoint_now();
+        Ok(())
+    }
+
     /// Projective dynamics' local–global iterations per step.
     #[wasm_bindgen(js_name = projectiveIterations)]
     pub fn projective_iterations(&self) -> u32 {

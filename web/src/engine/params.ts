@@ -33,6 +33,9 @@ export interface Params {
   softStepRelax?: boolean;
   /** Projective dynamics' local–global iterations per step (`StepControl::projective_iterations`). */
   projectiveIterations?: number;
+  /** How xpbd sweeps its constraints (`StepControl::constraint_solver`: gauss-seidel, jacobi,
+   *  coloured-gauss-seidel). */
+  constraintSolver?: string;
   /** Milliseconds of simulation work a frame may use (default FRAME_BUDGET_MS). */
   budgetMs?: number;
   /** Compare mode: the methods run side by side (2 to 4). */
@@ -82,6 +85,7 @@ export function sceneDefaults(sim: Sim, preset: string): Params {
     pbdStiffness: sim.pbdStiffness(),
     softStepRelax: sim.softStepRelax(),
     projectiveIterations: sim.projectiveIterations(),
+    constraintSolver: sim.constraintSolver(),
   };
 }
 
@@ -130,6 +134,8 @@ export function fromQuery(query: string): Params {
   const p: Params = { preset: q.get('preset') || DEFAULT_PRESET };
   const method = q.get('method');
   if (method) p.method = method;
+  const solver = q.get('constraintSolver');
+  if (solver) p.constraintSolver = solver;
   for (const k of NUMBER_KEYS) {
     const v = q.get(k);
     if (v !== null && v !== '' && Number.isFinite(Number(v))) p[k] = Number(v);
@@ -157,6 +163,7 @@ export function toQuery(p: Params): string {
   const q = new URLSearchParams();
   q.set('preset', p.preset);
   if (p.method) q.set('method', p.method);
+  if (p.constraintSolver) q.set('constraintSolver', p.constraintSolver);
   for (const k of NUMBER_KEYS) {
     const v = p[k];
     if (v !== undefined) q.set(k, String(v));
@@ -196,6 +203,7 @@ export function apply(sim: Sim, p: Params, method?: string): void {
     );
   }
   if (p.projectiveIterations !== undefined) sim.setProjectiveIterations(p.projectiveIterations);
+  if (p.constraintSolver !== undefined) sim.setConstraintSolver(p.constraintSolver);
 }
 
 /** The steps-per-frame setting of a parameter: a whole number, 0 (paced by the clock) for 0 or

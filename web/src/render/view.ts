@@ -278,6 +278,11 @@ class Body {
       sg.setIndex(new THREE.BufferAttribute(n > 65535 ? new Uint32Array(faces) : new Uint16Array(faces), 1));
       this.surface.geometry.dispose();
       this.surface.geometry = sg;
+      // A closed surface (a jello's, a brick's) shows only its outer side: drawn one-sided, half
+      // the pixels; an open one (a cloth) is seen from both.
+      const material = this.surface.material as THREE.ShaderMaterial;
+      material.side = outerSide(faces, positions(sim));
+      material.needsUpdate = true;
       this.shadow.geometry = sg;
     }
     this.surface.visible = show.surface && this.hasSurface;
@@ -337,6 +342,34 @@ class Body {
     chosen.forEach((s, k) => pos.set(seg.subarray(6 * s, 6 * s + 6), 6 * k));
     this.chosen.geometry.setAttribute('position', new THREE.BufferAttribute(pos, 3));
   }
+}
+
+/** The side of `faces` (triangles of indices into positions `x`) to draw: for a closed surface
+ *  (every edge shared by exactly two faces) the outer one — FrontSide when its faces wind
+ *  counter-clockwise seen from outside (a positive enclosed volume), else BackSide; DoubleSide for
+ *  an open surface. */
+export function outerSide(faces: ArrayLike<number>, x: ArrayLike<number>): THREE.Side {
+  const m = Math.floor(faces.length / 3);
+  if (m === 0) return THREE.DoubleSide;
+  const edges = new Map<number, number>();
+  const n = x.length / 3;
+  for (let f = 0; f < m; f++) {
+    for (let k = 0; k < 3; k++) {
+      const a = faces[3 * f + k];
+      const b = faces[3 * f + ((k + 1) % 3)];
+      const key = Math.min(a, b) * n + Math.max(a, b);
+      edges.set(key, (edges.get(key) ?? 0) + 1);
+    }
+  }
+  for (const c of edges.values()) if (c !== 2) return THREE.DoubleSide;
+  let volume = 0;
+  const p = (i: number) => new THREE.Vector3(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+  for (let f = 0; f < m; f++) {
+    const [a, b, c] = [p(faces[3 * f]), p(faces[3 * f + 1]), p(faces[3 * f + 2])];
+    volume += a.dot(b.cross(c));
+  }
+  if (!Number.isFinite(volume) || volume === 0) return THREE.DoubleSide;
+  return volume > 0 ? THREE.FrontSide : THREE.BackSide;
 }
 
 const PINNED = new THREE.Color(0.6, 0.6, 0.6);
@@ -610,7 +643,14 @@ export class View {
       const floorY = -box[1] / 2;
       const floor = new THREE.Mesh(
         new THREE.PlaneGeometry(box[0], box[2]),
-        new THREE.MeshBasicMaterial({ color: FLOOR, side: THREE.DoubleSide }),
+        // One flat colour, the cheapest fragment a software rasteriser can shade over half
+        // the view (three's basic material costs more there).
+        new THREE.ShaderMaterial({
+          vertexShader: 'void main() { gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0); }',
+          fragmentShader: `uniform vec3 color; void main() { gl_FragColor = vec4(color, 1.0); }`,
+          uniforms: { color: { value: new THREE.Color(FLOOR).convertLinearToSRGB() } },
+          side: THREE.DoubleSide,
+        }),
       );
       floor.rotation.x = -Math.PI / 2;
       floor.position.y = floorY - 1e-3;

@@ -82,6 +82,7 @@ export class Panels {
     set('iterations', s.constraintIterations());
     set('pbdStiffness', s.pbdStiffness());
     $<HTMLInputElement>('softStepRelax').checked = s.softStepRelax();
+    $<HTMLSelectElement>('constraintSolver').value = s.constraintSolver();
     const info = methodInfo().find((m) => m.name === s.method());
     // The position-based knobs show while any run (compare mode: any compared method) needs them:
     // the substep ones for the solvers that substep inside, the iterations for projective dynamics.
@@ -193,6 +194,9 @@ export class Panels {
     $('fixedStep').addEventListener('change', () => app.setParam({ fixedStep: $<HTMLInputElement>('fixedStep').checked }));
     $('softStepRelax').addEventListener('change', () =>
       app.setParam({ softStepRelax: $<HTMLInputElement>('softStepRelax').checked }),
+    );
+    $('constraintSolver').addEventListener('change', () =>
+      app.setParam({ constraintSolver: $<HTMLSelectElement>('constraintSolver').value }),
     );
     $('run').addEventListener('click', () => {
       if (!app.running && app.stops.showing()) return app.stops.resume();
