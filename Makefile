@@ -54,7 +54,7 @@ bench-plot:
 	@$(CARGO) build -q --release -p softstep-cli
 	$(SOFTSTEP) figures --bench $(or $(CSV),bench/results/local.csv) --only bench-scaling --out target/figures
 
-## bench-web: jello-10 in headless Chromium against the native engine
+## bench-web: jello-10 in headless Chromium against the native engine, cloth-32 as a surface with the timeline recording, and the timeline's memory over a 5-minute run (TIMELINE_SECONDS=0 skips it)
 bench-web: setup
 	scripts/bench-web.sh
 

@@ -4,7 +4,8 @@
 // timed per frame; (2) the live page at 10 steps per frame: simulation ms per frame measured in
 // the page (the least disturbed of five 8-second windows, each the median of its last 300
 // frames), and the frame rate headless Chromium reaches with its software renderer; (3) cloth-32
-// (1024 particles) drawn as its surface with the timeline recording every frame, the same way.
+// (1024 particles) drawn as its surface with the timeline recording every frame, the same way;
+// (4) the timeline's memory against its bound over a long cloth-32 run (TIMELINE_SECONDS, 300).
 import { execFileSync } from 'node:child_process';
 import { serve, launch, open, screenshot } from './harness.mjs';
 
@@ -18,6 +19,8 @@ const LIVE_SECONDS = Number(process.argv[3] ?? 8);
 const ROUNDS = Number(process.argv[4] ?? 5);
 /** Live windows of the page; the least disturbed counts. */
 const LIVE_ROUNDS = Number(process.argv[5] ?? 5);
+/** Wall seconds of the long timeline run (0: none). */
+const TIMELINE_SECONDS = Number(process.env.TIMELINE_SECONDS ?? 300);
 
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
@@ -115,6 +118,29 @@ try {
     await live.close();
   }
   const cloth = clothWindows.reduce((best, w) => (w.median < best.median ? w : best));
+
+  // The timeline's memory over a long run: cloth-32 recording for TIMELINE_SECONDS of wall time
+  // (default 300, the issue's five minutes), its bytes read every 5 s against its bound.
+  const longRun = { seconds: TIMELINE_SECONDS, samples: 0, max_mb: 0, bound_mb: 0, within: true };
+  if (TIMELINE_SECONDS > 0) {
+    const live = await open(context, server.url, 'preset=cloth-32');
+    const t0 = Date.now();
+    while (Date.now() - t0 < TIMELINE_SECONDS * 1000) {
+      await live.waitForTimeout(5000);
+      const m = await live.evaluate(() => {
+        const s = window.softstep.app.sim;
+        return { bytes: s.timelineBytes(), bound: s.timelineBound(), t: s.time(), frames: window.softstep.app.loop.frames };
+      });
+      longRun.samples++;
+      longRun.max_mb = Math.max(longRun.max_mb, m.bytes / 1048576);
+      longRun.bound_mb = m.bound / 1048576;
+      longRun.within &&= m.bytes <= m.bound;
+      longRun.simulated_seconds = m.t;
+      longRun.frames = m.frames;
+    }
+    longRun.fps = longRun.frames / ((Date.now() - t0) / 1000);
+    await live.close();
+  }
   const liveFps = liveOut.fps;
   const freeFall = Math.min(90, FRAMES); // before the lattice reaches the floor (≈ 1 s)
 
@@ -154,6 +180,7 @@ try {
       timeline_mb: cloth.timeline_mb,
       window_fps: clothWindows.map((w) => w.fps),
     },
+    timeline_long_run: longRun,
   };
   console.log(JSON.stringify(report, null, 2));
   console.log(
@@ -165,6 +192,12 @@ try {
     `cloth-32 surface, timeline recording: ${cloth.median.toFixed(2)} ms/frame median, ${cloth.fps.toFixed(1)} fps headless, ` +
       `timeline ${cloth.moments} frames in ${cloth.timeline_mb.toFixed(1)} MB`,
   );
+  if (TIMELINE_SECONDS > 0) {
+    console.log(
+      `cloth-32 timeline over ${TIMELINE_SECONDS} s: at most ${longRun.max_mb.toFixed(1)} MB of its ${longRun.bound_mb.toFixed(0)} MB bound ` +
+        `(${longRun.samples} readings, ${longRun.within ? 'always within' : 'OVER THE BOUND'}), ${longRun.fps.toFixed(1)} fps`,
+    );
+  }
 } finally {
   await context.close();
   await server.close();

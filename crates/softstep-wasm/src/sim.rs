@@ -395,10 +395,11 @@ impl Sim {
     /// across method changes.
     #[wasm_bindgen(js_name = setConstraintSolver)]
     pub fn set_constraint_solver(&mut self, name: &str) -> Result<(), String> {
-        let solver = softstep::ode::ConstraintSolver::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| {
-            let names: Vec<_> = softstep::ode::ConstraintSolver::ALL.iter().map(|c| c.name()).collect();
-            format!("constraint solver: expected one of {}, got {name:?}", names.join(", "))
-        })?;
+        let solver =
+            softstep::ode::ConstraintSolver::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| {
+                let names: Vec<_> = softstep::ode::ConstraintSolver::ALL.iter().map(|c| c.name()).collect();
+                format!("constraint solver: expected one of {}, got {name:?}", names.join(", "))
+            })?;
         self.edit_settings(|s| s.step.constraint_solver = solver)?;
         self.checkpoint_now();
         Ok(())
