@@ -21,15 +21,18 @@ if [ "${SKIP_WEB_BUILD:-0}" != 1 ]; then
 fi
 echo "test-web: building the native side of the determinism test"
 # The native side builds with the `ci` profile `make test` already built (optimised, no LTO): the
-# determinism test compares bits, which do not depend on the optimisation settings.
+# determinism test compares bits, which do not depend on the optimisation settings. Built for the
+# whole workspace, the engine has the features `cargo test --workspace` gave it, so its compiled
+# crates are reused (`-p` alone would compile the engine again with fewer: 3 minutes on 2 cores).
 profile="${NATIVE_PROFILE:-ci}"
-cargo build --profile "$profile" -p softstep-wasm --example native_hash
-export NATIVE_HASH="$root/target/$profile/examples/native_hash"
+bins=(--example native_hash)
 if [ -f crates/softstep-cli/Cargo.toml ] && [ -z "${SOFTSTEP_CLI:-}" ]; then
-  echo "test-web: building the CLI for the determinism test against \`softstep run --json\`"
-  cargo build --profile "$profile" -p softstep-cli
+  echo "test-web: and the CLI, for the determinism test against \`softstep run --json\`"
+  bins+=(--bin softstep)
   export SOFTSTEP_CLI="$root/target/$profile/softstep"
 fi
+cargo build --profile "$profile" --workspace "${bins[@]}"
+export NATIVE_HASH="$root/target/$profile/examples/native_hash"
 
 mkdir -p target/web-tests
 cd web
