@@ -10,7 +10,10 @@ cd "$root"
 python="$(scripts/build-python.sh)"
 profile="${NATIVE_PROFILE:-ci}"
 if [ -z "${SOFTSTEP_CLI:-}" ]; then
-  cargo build -q --profile "$profile" -p softstep-cli
+  # test-web's build: for the whole workspace and with an example (so with the dev-dependencies'
+  # features), the engine as `cargo test --workspace` compiled it. `-p softstep-cli` alone
+  # compiles it again: a minute and a half on 2 cores.
+  cargo build -q --profile "$profile" --workspace --example native_hash --bin softstep
   export SOFTSTEP_CLI="$root/target/$profile/softstep"
 fi
 "$python" -m pytest -q python/tests "$@"

@@ -22,8 +22,9 @@ fi
 echo "test-web: building the native side of the determinism test"
 # The native side builds with the `ci` profile `make test` already built (optimised, no LTO): the
 # determinism test compares bits, which do not depend on the optimisation settings. Built for the
-# whole workspace, the engine has the features `cargo test --workspace` gave it, so its compiled
-# crates are reused (`-p` alone would compile the engine again with fewer: 3 minutes on 2 cores).
+# whole workspace with an example (so with the dev-dependencies' features), the engine has the
+# features `cargo test --workspace` gave it and its compiled crates are reused (`-p` alone
+# compiles it again: 3 minutes on 2 cores).
 profile="${NATIVE_PROFILE:-ci}"
 bins=(--example native_hash)
 if [ -f crates/softstep-cli/Cargo.toml ] && [ -z "${SOFTSTEP_CLI:-}" ]; then
