@@ -210,7 +210,7 @@ methods! {
     Radau5 = "radau5", order 5, evals 7, stability "adaptive (formula: A- and L-stable)",
         radau5::Radau5, "Hairer–Wanner RADAU5: 3-stage Radau IIA, simplified Newton; sparse LU of velocity-sized systems on particle worlds, dense LU otherwise; for stiff systems.";
     Xpbd = "xpbd", order 1, evals 1, stability "unconditional for springs (damps like implicit Euler)",
-        xpbd::Xpbd, "Macklin–Müller XPBD: springs as compliant constraints, substeps × Gauss–Seidel sweeps.";
+        xpbd::Xpbd, "Macklin–Müller XPBD: springs as compliant constraints, substeps × constraint sweeps (Gauss–Seidel, Jacobi or by colour).";
     Pbd = "pbd", order 0, evals 1, stability "unconditional for springs (stiffness set by k, substeps, iterations)",
         pbd::Pbd, "Müller et al. PBD: springs projected with one stiffness k ∈ [0, 1], substeps × sweeps.";
     SoftStep = "soft-step", order 1, evals 1, stability "unconditional per spring (its implicit-Euler soft constraint)",
