@@ -99,88 +99,209 @@ struct Factor {
     rhs: Vec<Row>,
 }
 
-/// The Cholesky factor `L` (lower triangular, by columns) as the solves stream it: each column's
-/// entries below the diagonal (32-bit rows beside their values) and the reciprocal of its
-/// diagonal. faer factorises; the solves are written here because each iteration's two
-/// triangular solves are most of a step, and with the three coordinates of a row padded to four
-/// lanes ([`Row`]) each entry is one vector operation instead of three scalar ones. They do
-/// faer's operations in faer's order (the reciprocal of the diagonal multiplied, the backward
-/// sums from a column's last entry), so the bits are faer's.
+/// The Cholesky factor `L` as the solves stream it, in supernodes: runs of consecutive columns
+/// `j0..j1` whose entries below the run are on the same rows `R` (each column's pattern is the
+/// next column's plus that column's own row: faer's simplicial factor, grouped afterwards). A
+/// supernode keeps its columns' entries inside the run (a dense lower triangle) and the block of
+/// `R` × run row by row, so a row of `R` is read and written once per supernode instead of once
+/// per column, and its row index once instead of once per entry.
+///
+/// faer factorises; the solves are written here because each iteration's two triangular solves
+/// are most of a step. The three coordinates of a row are padded to four lanes ([`Row`]), so
+/// each entry is one vector operation instead of three scalar ones. Every row receives the same
+/// operations in the same order as in faer's column-by-column solves (the reciprocal of the
+/// diagonal multiplied, a row's updates by increasing column, the backward sums from a column's
+/// last entry), so the bits are faer's.
 struct Lower {
-    /// Column j's entries are `rows[start[j]..start[j + 1]]`.
-    start: Vec<u32>,
+    /// Supernode s is the columns `first[s]..first[s + 1]`.
+    first: Vec<u32>,
+    /// Its rows below the run: `rows[below[s]..below[s + 1]]`.
+    below: Vec<u32>,
     rows: Vec<u32>,
+    /// Column j's entries inside its run (rows j + 1 .. the run's end) start at `inside[j]`.
+    inside: Vec<u32>,
+    /// Supernode s's block below the run, row by row (a row's entries by column), starts at
+    /// `block[s]`.
+    block: Vec<u32>,
     values: Vec<f64>,
     /// `1 / L[j][j]`.
     inv_diag: Vec<f64>,
+    /// The backward solve's sums for one supernode's columns.
+    sums: Vec<Row>,
 }
 
 /// One row of the three right-hand sides (x, y, z) and a pad lane, kept 0.
 type Row = [f64; 4];
 
 impl Lower {
-    /// Copies faer's simplicial factor; `None` if it has more entries than 32-bit rows index.
+    /// Copies faer's simplicial factor into supernodes; `None` if it has more entries than 32-bit
+    /// offsets index.
     fn new(symbolic: &SymbolicSimplicialCholesky<usize>, values: &[f64]) -> Option<Lower> {
         let l = SparseColMatRef::<usize, f64>::new(symbolic.factor(), values);
         let n = l.ncols();
         let entries = l.compute_nnz().checked_sub(n)?;
         u32::try_from(entries).ok()?;
-        let mut lower = Lower {
-            start: Vec::with_capacity(n + 1),
-            rows: Vec::with_capacity(entries),
-            values: Vec::with_capacity(entries),
-            inv_diag: Vec::with_capacity(n),
-        };
-        for j in 0..n {
-            lower.start.push(lower.rows.len() as u32);
-            let mut column = l.row_idx_of_col(j).zip(l.val_of_col(j));
-            // faer keeps the diagonal first in each column.
-            let (i, &d) = column.next()?;
-            debug_assert_eq!(i, j);
-            lower.inv_diag.push(d.recip());
-            for (i, &v) in column {
-                lower.rows.push(i as u32);
-                lower.values.push(v);
+        u32::try_from(n).ok()?;
+        // faer keeps the diagonal first in each column; the rest is the column's pattern.
+        let below_diag = |j: usize| &l.row_idx_of_col_raw(j)[1..];
+        let mut first = vec![0u32];
+        for j in 1..n {
+            let (prev, this) = (below_diag(j - 1), below_diag(j));
+            let continues = prev.first() == Some(&j) && prev[1..] == *this;
+            if !continues {
+                first.push(j as u32);
             }
         }
-        lower.start.push(lower.rows.len() as u32);
+        first.push(n as u32);
+        let mut lower = Lower {
+            below: Vec::with_capacity(first.len()),
+            rows: Vec::new(),
+            inside: Vec::with_capacity(n),
+            block: Vec::with_capacity(first.len()),
+            values: Vec::with_capacity(entries),
+            inv_diag: Vec::with_capacity(n),
+            sums: Vec::new(),
+            first,
+        };
+        let mut widest = 0;
+        for s in 0..lower.first.len() - 1 {
+            let (j0, j1) = (lower.first[s] as usize, lower.first[s + 1] as usize);
+            widest = widest.max(j1 - j0);
+            for j in j0..j1 {
+                let (rows, vals) = (l.row_idx_of_col_raw(j), l.val_of_col(j));
+                debug_assert_eq!(rows[0], j);
+                lower.inv_diag.push(vals[0].recip());
+                lower.inside.push(lower.values.len() as u32);
+                lower.values.extend_from_slice(&vals[1..j1 - j]);
+            }
+            // The rows below the run are the last column's pattern.
+            lower.below.push(lower.rows.len() as u32);
+            let last = l.row_idx_of_col_raw(j1 - 1);
+            lower.rows.extend(last[1..].iter().map(|&i| i as u32));
+            lower.block.push(lower.values.len() as u32);
+            for k in 1..last.len() {
+                for j in j0..j1 {
+                    lower.values.push(l.val_of_col(j)[j1 - j + k - 1]);
+                }
+            }
+        }
+        lower.below.push(lower.rows.len() as u32);
+        lower.sums = vec![[0.0; 4]; widest];
         Some(lower)
     }
 
-    /// Solves `L Lᵀ x = b` for the rows `x` (one per row of the factor), in place.
-    fn solve(&self, x: &mut [Row]) {
+    /// Solves `L Lᵀ x = b` for the rows `x` (one per row of the factor), in place. With AVX a
+    /// row's four lanes are one register (the same operations: the same bits).
+    fn solve(&mut self, x: &mut [Row]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { self.solve_avx(x) };
+        }
+        self.solve_lanes(x)
+    }
+
+    /// [`Lower::solve_lanes`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU supports AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn solve_avx(&mut self, x: &mut [Row]) {
+        self.solve_lanes(x)
+    }
+
+    #[inline(always)]
+    fn solve_lanes(&mut self, x: &mut [Row]) {
         let n = self.inv_diag.len();
         assert_eq!(x.len(), n);
-        let column = |j: usize| {
-            let range = self.start[j] as usize..self.start[j + 1] as usize;
-            self.rows[range.clone()].iter().zip(&self.values[range])
-        };
-        // L y = b, by columns: y_j is final once the columns before it are subtracted.
-        for j in 0..n {
-            let d = self.inv_diag[j];
-            let y = x[j].map(|b| b * d);
-            x[j] = y;
-            for (&i, &l) in column(j) {
-                let xi = &mut x[i as usize];
+        let supernodes = self.first.len() - 1;
+        // L y = b: y_j is final once the columns before it are subtracted.
+        for s in 0..supernodes {
+            let (j0, j1) = (self.first[s] as usize, self.first[s + 1] as usize);
+            for j in j0..j1 {
+                let d = self.inv_diag[j];
+                let y = x[j].map(|b| b * d);
+                x[j] = y;
+                let inside = &self.values[self.inside[j] as usize..][..j1 - j - 1];
+                for (xi, &l) in x[j + 1..j1].iter_mut().zip(inside) {
+                    for k in 0..4 {
+                        xi[k] -= l * y[k];
+                    }
+                }
+            }
+            let (run, rest) = x.split_at_mut(j1);
+            let run = &run[j0..];
+            let rows = &self.rows[self.below[s] as usize..self.below[s + 1] as usize];
+            let block = &self.values[self.block[s] as usize..][..rows.len() * run.len()];
+            // Four rows at a time: a row's subtractions are a chain (their order is faer's),
+            // four rows are four chains the CPU overlaps.
+            let w = run.len();
+            let mut quads = rows.chunks_exact(4).zip(block.chunks_exact(4 * w));
+            for (four, ls) in &mut quads {
+                let r = [four[0], four[1], four[2], four[3]].map(|i| i as usize - j1);
+                let mut acc = [rest[r[0]], rest[r[1]], rest[r[2]], rest[r[3]]];
+                let (l0, l1, l2, l3) = (&ls[..w], &ls[w..2 * w], &ls[2 * w..3 * w], &ls[3 * w..]);
+                for (j, y) in run.iter().enumerate() {
+                    for k in 0..4 {
+                        acc[0][k] -= l0[j] * y[k];
+                        acc[1][k] -= l1[j] * y[k];
+                        acc[2][k] -= l2[j] * y[k];
+                        acc[3][k] -= l3[j] * y[k];
+                    }
+                }
+                for (q, &r) in r.iter().enumerate() {
+                    rest[r] = acc[q];
+                }
+            }
+            let done = rows.len() / 4 * 4;
+            for (&i, ls) in rows[done..].iter().zip(block[done * w..].chunks_exact(w)) {
+                let xi = &mut rest[i as usize - j1];
+                let mut acc = *xi;
+                for (y, &l) in run.iter().zip(ls) {
+                    for k in 0..4 {
+                        acc[k] -= l * y[k];
+                    }
+                }
+                *xi = acc;
+            }
+        }
+        // Lᵀ x = y, from the last column: x_j = (y_j − Σᵢ L_ij x_i) / L_jj, the sum from the
+        // column's last entry (the rows below the run, last first, then those inside it).
+        for s in (0..supernodes).rev() {
+            let (j0, j1) = (self.first[s] as usize, self.first[s + 1] as usize);
+            let w = j1 - j0;
+            let sums = &mut self.sums[..w];
+            sums.fill([0.0; 4]);
+            let rows = &self.rows[self.below[s] as usize..self.below[s + 1] as usize];
+            let block = &self.values[self.block[s] as usize..][..rows.len() * w];
+            for (&i, ls) in rows.iter().zip(block.chunks_exact(w)).rev() {
+                let xi = x[i as usize];
+                for (sum, &l) in sums.iter_mut().zip(ls) {
+                    for k in 0..4 {
+                        sum[k] += l * xi[k];
+                    }
+                }
+            }
+            for j in (j0..j1).rev() {
+                let sum = &mut sums[j - j0];
+                let inside = &self.values[self.inside[j] as usize..][..j1 - j - 1];
+                for (xi, &l) in x[j + 1..j1].iter().zip(inside).rev() {
+                    for k in 0..4 {
+                        sum[k] += l * xi[k];
+                    }
+                }
+                let d = self.inv_diag[j];
                 for k in 0..4 {
-                    xi[k] -= l * y[k];
+                    x[j][k] = (x[j][k] - sum[k]) * d;
                 }
             }
         }
-        // Lᵀ x = y, by columns from the last: x_j = (y_j − Σᵢ L_ij x_i) / L_jj.
-        for j in (0..n).rev() {
-            let mut sum = [0.0; 4];
-            for (&i, &l) in column(j).rev() {
-                let xi = &x[i as usize];
-                for k in 0..4 {
-                    sum[k] += l * xi[k];
-                }
-            }
-            let d = self.inv_diag[j];
-            for k in 0..4 {
-                x[j][k] = (x[j][k] - sum[k]) * d;
-            }
-        }
+    }
+
+    /// Stored entries of `L` (below the diagonal and on it).
+    fn entries(&self) -> usize {
+        self.values.len() + self.inv_diag.len()
     }
 }
 
@@ -304,7 +425,7 @@ impl ProjectiveDynamics {
     /// The rows of the factorised matrix (free particles) and the stored entries of its
     /// Cholesky factor, when factorised.
     pub fn factor_size(&self) -> Option<(usize, usize)> {
-        self.factor.as_ref().map(|f| (f.rhs.len(), f.lower.values.len() + f.lower.inv_diag.len()))
+        self.factor.as_ref().map(|f| (f.rhs.len(), f.lower.entries()))
     }
 }
 
@@ -400,5 +521,117 @@ impl Integrator for ProjectiveDynamics {
             factorizations: refactored as u32,
             ..StepReport::fixed(h)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The supernodal solves do, row by row, faer's column-by-column operations in faer's order:
+    //! the same bits as the plain column solves on a real cloth's factor.
+    use super::*;
+    use crate::forces::{ExternalForces, ParticleSystem};
+
+    /// The column-by-column solves the supernodes regroup (the reference).
+    fn column_solve(lower: &Lower, x: &mut [Row]) {
+        let n = lower.inv_diag.len();
+        // Column j's entries below the diagonal, by row, in storage order.
+        let mut columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        for s in 0..lower.first.len() - 1 {
+            let (j0, j1) = (lower.first[s] as usize, lower.first[s + 1] as usize);
+            let rows = &lower.rows[lower.below[s] as usize..lower.below[s + 1] as usize];
+            for j in j0..j1 {
+                for (k, i) in (j + 1..j1).enumerate() {
+                    columns[j].push((i, lower.values[lower.inside[j] as usize + k]));
+                }
+                for (k, &i) in rows.iter().enumerate() {
+                    columns[j]
+                        .push((i as usize, lower.values[lower.block[s] as usize + k * (j1 - j0) + j - j0]));
+                }
+            }
+        }
+        for j in 0..n {
+            let d = lower.inv_diag[j];
+            let y = x[j].map(|b| b * d);
+            x[j] = y;
+            for &(i, l) in &columns[j] {
+                for k in 0..4 {
+                    x[i][k] -= l * y[k];
+                }
+            }
+        }
+        for j in (0..n).rev() {
+            let mut sum = [0.0; 4];
+            for &(i, l) in columns[j].iter().rev() {
+                for k in 0..4 {
+                    sum[k] += l * x[i][k];
+                }
+            }
+            for k in 0..4 {
+                x[j][k] = (x[j][k] - sum[k]) * lower.inv_diag[j];
+            }
+        }
+    }
+
+    #[test]
+    fn supernodal_solves_give_the_column_solves_bits() {
+        for name in ["cloth-16", "cloth-64", "jello-5"] {
+            let world = crate::presets::preset(name).expect("preset").world(name).expect("valid");
+            let external = ExternalForces::default();
+            let sys = ParticleSystem::new(world.model(), &external);
+            let factor = Factor::new(&sys, 1.0 / 60.0).expect("factorises");
+            let mut lower = factor.lower;
+            let widest = lower.sums.len();
+            assert!(widest > 8, "{name}: supernodes of at most {widest} columns");
+            // Scaled-up sines: every entry of every row differs, none is a round number.
+            let b: Vec<Row> = (0..lower.inv_diag.len())
+                .map(|i| {
+                    let t = i as f64;
+                    [(0.7 * t).sin() * 1e3, (1.3 * t).cos() * 7.0, (0.1 * t + 0.3).sin(), 0.0]
+                })
+                .collect();
+            let (mut fast, mut slow) = (b.clone(), b.clone());
+            lower.solve(&mut fast);
+            column_solve(&lower, &mut slow);
+            for (i, (f, s)) in fast.iter().zip(&slow).enumerate() {
+                for k in 0..4 {
+                    assert_eq!(f[k].to_bits(), s[k].to_bits(), "{name}: row {i}, lane {k}");
+                }
+            }
+            // And it is the solution: (M/h² + Σ (ks + kd/h) Aᵢ Aᵢᵀ) x = b, to round-off.
+            let h = factor.h;
+            let mut ax: Vec<Row> = factor.index.iter().filter(|&&r| r != PINNED).map(|_| [0.0; 4]).collect();
+            for (p, &r) in factor.index.iter().enumerate() {
+                if r != PINNED {
+                    for k in 0..3 {
+                        ax[r][k] += factor.mass[p] / (h * h) * fast[r][k];
+                    }
+                }
+            }
+            for &(a, b, ks, kd) in &factor.springs {
+                let c = ks + kd / h;
+                let (ra, rb) = (factor.index[a as usize], factor.index[b as usize]);
+                let at = |r: usize| if r == PINNED { [0.0; 4] } else { fast[r] };
+                let (xa, xb) = (at(ra), at(rb));
+                for k in 0..3 {
+                    if ra != PINNED {
+                        ax[ra][k] += c * (xa[k] - xb[k]);
+                    }
+                    if rb != PINNED {
+                        ax[rb][k] += c * (xb[k] - xa[k]);
+                    }
+                }
+            }
+            let scale = b.iter().flat_map(|r| r.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+            for (r, (got, want)) in ax.iter().zip(&b).enumerate() {
+                for k in 0..3 {
+                    assert!(
+                        (got[k] - want[k]).abs() <= 1e-9 * scale,
+                        "{name}: row {r}: {} against {}",
+                        got[k],
+                        want[k]
+                    );
+                }
+            }
+        }
     }
 }
