@@ -405,6 +405,14 @@ test('compare side by side: one viewport per method, one camera for all, each la
   const two = await cells(page);
   assert.equal(two.length, 2);
   assert.ok(two[1].x >= two[0].x + two[0].w - 1 && two[1].y === two[0].y, `side by side: ${JSON.stringify(two)}`);
+  // The plots are a strip below the viewports: shown, and over no run's view.
+  const layout = await page.evaluate(() => {
+    const v = document.getElementById('view').getBoundingClientRect();
+    const p = document.getElementById('plots').getBoundingClientRect();
+    return { plots: { top: p.top - v.top, height: p.height, width: p.width }, cells: window.softstep.app.view.cells() };
+  });
+  assert.ok(layout.plots.height > 20 && layout.plots.width > 200, `the plots are shown: ${JSON.stringify(layout.plots)}`);
+  for (const c of layout.cells) assert.ok(layout.plots.top >= c.y + c.h, `the plots below viewport ${JSON.stringify(c)}: ${JSON.stringify(layout.plots)}`);
   for (const [k, c] of two.entries()) {
     const px = await canvasPixels(page, c);
     assert.ok(px.bright > 20, `viewport ${k} draws its body (${px.bright} bright px)`);

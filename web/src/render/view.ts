@@ -465,6 +465,8 @@ export class View {
   private grid = false;
   /** The viewport the pointer last acted in (picking and `project` map through it). */
   private active = 0;
+  /** CSS pixels kept free below the grid's viewports (the plots' strip in compare mode). */
+  private below = 0;
 
   constructor(readonly canvas: HTMLCanvasElement) {
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: !softwareRenderer(), preserveDrawingBuffer: true });
@@ -515,11 +517,21 @@ export class View {
     this.resize();
   }
 
-  /** The viewports (CSS pixels in the canvas): one per body in the grid, else the whole canvas. */
+  /** The viewports (CSS pixels in the canvas): one per body in the grid (above the strip kept
+   *  below it), else the whole canvas. */
   cells(): Cell[] {
     const w = this.canvas.clientWidth || 800;
     const h = this.canvas.clientHeight || 600;
-    return gridCells(this.grid ? this.bodies.length : 1, w, h);
+    if (!this.grid) return gridCells(1, w, h);
+    return gridCells(this.bodies.length, w, Math.max(h / 2, h - this.below));
+  }
+
+  /** Keeps `px` CSS pixels below the grid's viewports free (for the plots), at most half the
+   *  canvas. */
+  setBelow(px: number): void {
+    if (px === this.below) return;
+    this.below = px;
+    this.resize();
   }
 
   /** The viewport under a canvas point (CSS pixels); it becomes the one `project` maps into. */

@@ -284,10 +284,15 @@ export class Panels {
     const app = this.app;
     const box = $('viewports');
     const grid = app.runs.length > 1 && !app.params.overlay;
+    // Side by side, the plots are a strip along the bottom, below the viewports, so they cover
+    // no run's view (stacked at the top right they hid the right-hand run's top).
+    document.body.classList.toggle('compare-grid', grid);
     if (!grid) {
       if (box.childElementCount) box.replaceChildren();
       return;
     }
+    const plots = $('plots');
+    app.view.setBelow(plots.offsetParent ? plots.offsetHeight + 12 : 0);
     const cells = app.view.cells();
     if (box.childElementCount !== cells.length) {
       box.replaceChildren(
