@@ -582,11 +582,12 @@ mod tests {
             let mut lower = factor.lower;
             let widest = lower.sums.len();
             assert!(widest > 8, "{name}: supernodes of at most {widest} columns");
-            // Scaled-up sines: every entry of every row differs, none is a round number.
-            let b: Vec<Row> = (0..lower.inv_diag.len())
+            // Scattered values (an integer hash, no transcendental functions: the determinism
+            // scan reads this file): every entry of every row differs, none is a round number.
+            let b: Vec<Row> = (0..lower.inv_diag.len() as u64)
                 .map(|i| {
-                    let t = i as f64;
-                    [(0.7 * t).sin() * 1e3, (1.3 * t).cos() * 7.0, (0.1 * t + 0.3).sin(), 0.0]
+                    let v = |k: u64| ((i * 2_654_435_761 + k * 40_503) % 100_003) as f64 / 7.3 - 6_850.0;
+                    [v(1), v(2) * 1e-3, v(3) * 1e2, 0.0]
                 })
                 .collect();
             let (mut fast, mut slow) = (b.clone(), b.clone());
