@@ -63,7 +63,6 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Par, Side};
-use glam::DVec3;
 
 use super::{
     DistanceConstraints, Integrator, Method, Ode, Start, StepError, StepReport, StepResult, Workspace,
@@ -97,7 +96,31 @@ struct Factor {
     lower: Lower,
     /// Right-hand sides, then solutions: one row of (x, y, z) per row of the factor.
     rhs: Vec<Row>,
+    /// The springs the local step projects (those with a free end), in the model's order.
+    local: Vec<LocalSpring>,
 }
+
+/// A spring as the local step reads it: its ends, their rows of the factor and its constants.
+#[derive(Clone, Copy, Debug)]
+struct LocalSpring {
+    /// The ends' particles.
+    a: u32,
+    b: u32,
+    /// The ends' rows of the factor ([`PINNED_ROW`] for a pinned end).
+    ra: u32,
+    rb: u32,
+    /// Rest length, m (made the model's every step: the matrix does not depend on it).
+    rest: f64,
+    /// ks, N/m.
+    ks: f64,
+    /// kd/h, N/m.
+    kdh: f64,
+    /// ks + kd/h, N/m: the spring's weight in the matrix.
+    c: f64,
+}
+
+/// Marks a pinned end in [`LocalSpring`].
+const PINNED_ROW: u32 = u32::MAX;
 
 /// The Cholesky factor `L` as the solves stream it, in supernodes: runs of consecutive columns
 /// `j0..j1` whose entries below the run are on the same rows `R` (each column's pattern is the
@@ -312,16 +335,28 @@ impl std::fmt::Debug for Factor {
 }
 
 impl Factor {
-    /// True when the factorisation was made for these springs, masses and step.
-    fn fits(&self, sys: &dyn DistanceConstraints, h: f64) -> bool {
-        self.h == h
+    /// True when the factorisation was made for these springs, masses and step; then the local
+    /// step's rest lengths are made the model's (the matrix does not depend on them).
+    fn fits(&mut self, sys: &dyn DistanceConstraints, h: f64) -> bool {
+        let same = self.h == h
             && self.inv_mass == sys.inverse_masses()
             && self.springs.len() == sys.springs().len()
             && self
                 .springs
                 .iter()
                 .zip(sys.springs())
-                .all(|(&(a, b, ks, kd), s)| a == s.a && b == s.b && ks == s.stiffness && kd == s.damping)
+                .all(|(&(a, b, ks, kd), s)| a == s.a && b == s.b && ks == s.stiffness && kd == s.damping);
+        if same {
+            let index = &self.index;
+            let free = sys
+                .springs()
+                .into_iter()
+                .filter(|s| index[s.a as usize] != PINNED || index[s.b as usize] != PINNED);
+            for (l, s) in self.local.iter_mut().zip(free) {
+                l.rest = s.rest_length;
+            }
+        }
+        same
     }
 
     /// Assembles `M/h² + Σ (ks + kd/h) Aᵢ Aᵢᵀ` on the free particles and factorises it. `None`
@@ -391,7 +426,41 @@ impl Factor {
         }
         let springs = sys.springs().iter().map(|s| (s.a, s.b, s.stiffness, s.damping)).collect();
         let mass = w.iter().map(|&wi| if wi > 0.0 { 1.0 / wi } else { 0.0 }).collect();
-        Some(Factor { h, inv_mass: w.to_vec(), springs, index, mass, lower, rhs: vec![[0.0; 4]; rows] })
+        let row = |p: u32| match index[p as usize] {
+            PINNED => PINNED_ROW,
+            r => r as u32,
+        };
+        // kd/h as the step computed it, with 1/h.
+        let inv_h = 1.0 / h;
+        let local = sys
+            .springs()
+            .iter()
+            .filter(|s| index[s.a as usize] != PINNED || index[s.b as usize] != PINNED)
+            .map(|s| {
+                let kdh = s.damping * inv_h;
+                let (ra, rb) = (row(s.a), row(s.b));
+                LocalSpring {
+                    a: s.a,
+                    b: s.b,
+                    ra,
+                    rb,
+                    rest: s.rest_length,
+                    ks: s.stiffness,
+                    kdh,
+                    c: s.stiffness + kdh,
+                }
+            })
+            .collect();
+        Some(Factor {
+            h,
+            inv_mass: w.to_vec(),
+            springs,
+            index,
+            mass,
+            lower,
+            rhs: vec![[0.0; 4]; rows],
+            local,
+        })
     }
 
     /// Solves the global system for the right-hand sides in `rhs`, in place (already in the
@@ -401,12 +470,146 @@ impl Factor {
     }
 }
 
+/// The local step's right-hand side: each spring projected to its rest length and its damping
+/// remainder, `push = ks d + (kd/h)(r − n (n·(r − r₀)))` with `d = L n`, added at its free ends
+/// in the model's order (`+push` at a, `−push` at b), and a pinned end's coupling `c x_pinned`.
+fn local_step(springs: &[LocalSpring], x: &[f64], x0: &[f64], rhs: &mut [Row]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX.
+        return unsafe { local_step_avx(springs, x, x0, rhs) };
+    }
+    for s in springs {
+        let push = project(s, x, x0);
+        add_push(s, push, x, rhs);
+    }
+}
+
+/// One spring's push, by coordinate.
+#[inline(always)]
+fn project(s: &LocalSpring, x: &[f64], x0: &[f64]) -> [f64; 3] {
+    let (a, b) = (3 * s.a as usize, 3 * s.b as usize);
+    let (mut r, mut rel) = ([0.0; 3], [0.0; 3]);
+    for k in 0..3 {
+        r[k] = x[a + k] - x[b + k];
+        // r − r₀, with r₀ the step's start.
+        rel[k] = r[k] - (x0[a + k] - x0[b + k]);
+    }
+    let len2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    // Coincident ends have no direction: d = r (no elastic force) and no dashpot.
+    let apart = len2 > COINCIDENT_LEN2;
+    let inv = 1.0 / len2.sqrt();
+    let (mut n, mut d) = ([0.0; 3], [0.0; 3]);
+    for k in 0..3 {
+        n[k] = if apart { r[k] * inv } else { 0.0 };
+        d[k] = if apart { s.rest * n[k] } else { r[k] };
+    }
+    let along = n[0] * rel[0] + n[1] * rel[1] + n[2] * rel[2];
+    let mut push = [0.0; 3];
+    for k in 0..3 {
+        push[k] = s.ks * d[k] + s.kdh * (r[k] - n[k] * along);
+    }
+    push
+}
+
+/// Adds one spring's push at its free ends.
+#[inline(always)]
+fn add_push(s: &LocalSpring, push: [f64; 3], x: &[f64], rhs: &mut [Row]) {
+    let LocalSpring { a, b, ra, rb, c, .. } = *s;
+    if ra != PINNED_ROW {
+        let row = &mut rhs[ra as usize];
+        for k in 0..3 {
+            row[k] += if rb == PINNED_ROW { push[k] + c * x[3 * b as usize + k] } else { push[k] };
+        }
+    }
+    if rb != PINNED_ROW {
+        let row = &mut rhs[rb as usize];
+        for k in 0..3 {
+            row[k] += if ra == PINNED_ROW { c * x[3 * a as usize + k] - push[k] } else { -push[k] };
+        }
+    }
+}
+
+/// [`local_step`] with four springs' pushes at a time in AVX lanes: the same IEEE operations in
+/// the same order as [`project`] (the coincident case selected per lane), so the same bits; the
+/// sums into the right-hand side one spring at a time, in order.
+///
+/// # Safety
+/// The CPU supports AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn local_step_avx(springs: &[LocalSpring], x: &[f64], x0: &[f64], rhs: &mut [Row]) {
+    use std::arch::x86_64::*;
+    let mut fours = springs.chunks_exact(4);
+    for four in &mut fours {
+        let (mut ia, mut ib) = ([0usize; 4], [0usize; 4]);
+        for l in 0..4 {
+            (ia[l], ib[l]) = (3 * four[l].a as usize, 3 * four[l].b as usize);
+            // Checked here, so the lanes' loads below are in bounds.
+            assert!(ia[l] + 3 <= x.len() && ib[l] + 3 <= x.len() && x0.len() == x.len());
+        }
+        // Macros, not closures: a closure would not be compiled for AVX.
+        macro_rules! lanes {
+            ($q:expr, $i:expr, $k:expr) => {
+                _mm256_set_pd(
+                    *$q.get_unchecked($i[3] + $k),
+                    *$q.get_unchecked($i[2] + $k),
+                    *$q.get_unchecked($i[1] + $k),
+                    *$q.get_unchecked($i[0] + $k),
+                )
+            };
+        }
+        macro_rules! field {
+            ($f:ident) => {
+                _mm256_set_pd(four[3].$f, four[2].$f, four[1].$f, four[0].$f)
+            };
+        }
+        let (mut r, mut rel) = ([_mm256_setzero_pd(); 3], [_mm256_setzero_pd(); 3]);
+        for k in 0..3 {
+            r[k] = _mm256_sub_pd(lanes!(x, ia, k), lanes!(x, ib, k));
+            rel[k] = _mm256_sub_pd(r[k], _mm256_sub_pd(lanes!(x0, ia, k), lanes!(x0, ib, k)));
+        }
+        let len2 = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(r[0], r[0]), _mm256_mul_pd(r[1], r[1])),
+            _mm256_mul_pd(r[2], r[2]),
+        );
+        let apart = _mm256_cmp_pd::<_CMP_GT_OQ>(len2, _mm256_set1_pd(COINCIDENT_LEN2));
+        let inv = _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(len2));
+        let rest = field!(rest);
+        let (mut n, mut d) = ([_mm256_setzero_pd(); 3], [_mm256_setzero_pd(); 3]);
+        for k in 0..3 {
+            n[k] = _mm256_blendv_pd(_mm256_setzero_pd(), _mm256_mul_pd(r[k], inv), apart);
+            d[k] = _mm256_blendv_pd(r[k], _mm256_mul_pd(rest, n[k]), apart);
+        }
+        let along = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(n[0], rel[0]), _mm256_mul_pd(n[1], rel[1])),
+            _mm256_mul_pd(n[2], rel[2]),
+        );
+        let (ks, kdh) = (field!(ks), field!(kdh));
+        let mut push = [[0.0; 4]; 3];
+        for k in 0..3 {
+            let p = _mm256_add_pd(
+                _mm256_mul_pd(ks, d[k]),
+                _mm256_mul_pd(kdh, _mm256_sub_pd(r[k], _mm256_mul_pd(n[k], along))),
+            );
+            _mm256_storeu_pd(push[k].as_mut_ptr(), p);
+        }
+        for (l, s) in four.iter().enumerate() {
+            add_push(s, [push[0][l], push[1][l], push[2][l]], x, rhs);
+        }
+    }
+    for s in fours.remainder() {
+        let push = project(s, x, x0);
+        add_push(s, push, x, rhs);
+    }
+}
+
 impl ProjectiveDynamics {
     /// Makes sure the factorisation fits the system and the step `h` (s), factorising anew when
     /// it does not (what every step does first; public for benchmarks, which time it alone).
     /// True when it factorised; `t` (s) only labels a failure.
     pub fn prepare(&mut self, sys: &dyn DistanceConstraints, h: f64, t: f64) -> Result<bool, StepError> {
-        if self.factor.as_ref().is_some_and(|f| f.fits(sys, h)) {
+        if self.factor.as_mut().is_some_and(|f| f.fits(sys, h)) {
             return Ok(false);
         }
         self.factor = Factor::new(sys, h);
@@ -452,7 +655,6 @@ impl Integrator for ProjectiveDynamics {
             x[i] = inertial + h2 * a[i];
             inertia[i] = factor.mass[i / 3] * inertial / h2;
         }
-        let point = |q: &[f64], i: usize| DVec3::new(q[3 * i], q[3 * i + 1], q[3 * i + 2]);
         for _ in 0..control.projective_iterations.max(1) {
             for i in 0..half {
                 v[i] = (x[i] - x0[i]) * inv_h;
@@ -468,39 +670,7 @@ impl Integrator for ProjectiveDynamics {
                 }
             }
             // Each spring's projection and damping remainder; a pinned end's coupling.
-            for s in sys.springs() {
-                let (pa, pb) = (s.a as usize, s.b as usize);
-                let (ra, rb) = (factor.index[pa], factor.index[pb]);
-                if ra == PINNED && rb == PINNED {
-                    continue;
-                }
-                let (xa, xb) = (point(x, pa), point(x, pb));
-                let r = xa - xb;
-                let len2 = r.length_squared();
-                // Coincident ends have no direction: d = r (no elastic force) and no dashpot.
-                let (d, n) = if len2 > COINCIDENT_LEN2 {
-                    let n = r * (1.0 / len2.sqrt());
-                    (s.rest_length * n, n)
-                } else {
-                    (r, DVec3::ZERO)
-                };
-                let r0 = point(x0, pa) - point(x0, pb);
-                let kdh = s.damping * inv_h;
-                let push = s.stiffness * d + kdh * (r - n * n.dot(r - r0));
-                let c = s.stiffness + kdh;
-                if ra != PINNED {
-                    let f = if rb == PINNED { push + c * xb } else { push };
-                    for k in 0..3 {
-                        factor.rhs[ra][k] += f[k];
-                    }
-                }
-                if rb != PINNED {
-                    let f = if ra == PINNED { c * xa - push } else { -push };
-                    for k in 0..3 {
-                        factor.rhs[rb][k] += f[k];
-                    }
-                }
-            }
+            local_step(&factor.local, x, x0, &mut factor.rhs);
             factor.solve();
             for (p, &row) in factor.index.iter().enumerate() {
                 if row != PINNED {
@@ -630,6 +800,43 @@ mod tests {
                         "{name}: row {r}: {} against {}",
                         got[k],
                         want[k]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_local_step_in_lanes_gives_the_one_spring_at_a_time_bits() {
+        for name in ["cloth-16", "cloth-64", "jello-5"] {
+            let world = crate::presets::preset(name).expect("preset").world(name).expect("valid");
+            let external = ExternalForces::default();
+            let sys = ParticleSystem::new(world.model(), &external);
+            let factor = Factor::new(&sys, 1.0 / 60.0).expect("factorises");
+            // The scene's positions moved by an integer hash (and the step's start a little
+            // less), with one spring's ends made to coincide.
+            let x0: Vec<f64> = world.state().x().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+            let jiggle = |i: usize, k: u64| ((i as u64 * 2_654_435_761 + k) % 10_007) as f64 * 1e-6;
+            let mut x: Vec<f64> = x0.iter().enumerate().map(|(i, v)| v + jiggle(i, 17)).collect();
+            let x0: Vec<f64> = x0.iter().enumerate().map(|(i, v)| v + jiggle(i, 5) * 0.5).collect();
+            let s = factor.local[factor.local.len() / 2];
+            for k in 0..3 {
+                x[3 * s.b as usize + k] = x[3 * s.a as usize + k];
+            }
+            let pinned = factor.local.iter().filter(|s| s.ra == PINNED_ROW || s.rb == PINNED_ROW).count();
+            let start: Vec<Row> =
+                (0..factor.rhs.len()).map(|i| [jiggle(i, 3), jiggle(i, 4), jiggle(i, 9), 0.0]).collect();
+            let (mut lanes, mut one) = (start.clone(), start);
+            local_step(&factor.local, &x, &x0, &mut lanes);
+            for s in &factor.local {
+                add_push(s, project(s, &x, &x0), &x, &mut one);
+            }
+            for (i, (l, o)) in lanes.iter().zip(&one).enumerate() {
+                for k in 0..4 {
+                    assert_eq!(
+                        l[k].to_bits(),
+                        o[k].to_bits(),
+                        "{name} ({pinned} springs at a pin): row {i}, lane {k}"
                     );
                 }
             }
