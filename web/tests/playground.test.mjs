@@ -246,8 +246,8 @@ test('editing: box select with its mass, delete, undo and redo, the spring tool,
   // body diagonals), then again: the pair is already connected.
   await page.uncheck('#show-surface');
   await page.check('#show-springs');
-  // Keys act on the view only while no field has the focus.
-  await page.evaluate(() => document.activeElement.blur());
+  // The ticked checkbox keeps the focus, and the keys still act (only a text field keeps them).
+  assert.equal(await page.evaluate(() => document.activeElement.id), 'show-springs');
   await page.keyboard.press('k');
   const diagonal = async () => {
     const a = await particleOnScreen(page, 0);

@@ -368,9 +368,14 @@ export class Input {
     document.getElementById('help-close')?.addEventListener('click', () => toggleHelp(false));
     window.addEventListener('keydown', (e) => {
       const t = e.target as HTMLElement;
-      if (t && (t.tagName === 'INPUT' || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA')) return;
-      // Enter on a focused button presses that button, nothing else.
-      if (t && t.tagName === 'BUTTON' && e.key === 'Enter') return;
+      // A text field (or a select, which letters search) keeps every key.
+      if (t && (typeField(t) || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA' || t.isContentEditable)) return;
+      // The other controls keep the keys they act on, and the shortcuts work beside them (a
+      // ticked checkbox keeps the focus: C, S, R and the rest must still act): Enter and Space
+      // press a focused button or tick a focused box, the arrows move a focused slider.
+      const own = t?.tagName === 'BUTTON' || t?.matches?.('input[type=checkbox], input[type=radio]');
+      if (own && (e.key === 'Enter' || e.key === ' ')) return;
+      if (t?.matches?.('input[type=range]') && PUSH_KEYS.includes(e.key)) return;
       if ((e.ctrlKey || e.metaKey) && (e.key === 'z' || e.key === 'Z' || e.key === 'y')) {
         e.preventDefault();
         this.undo(e.key === 'y' || e.shiftKey);
@@ -389,6 +394,14 @@ export class Input {
     window.addEventListener('keyup', (e) => this.keys.delete(e.key));
     window.addEventListener('blur', () => this.keys.clear());
   }
+}
+
+/** True for an input that takes typed text (a number field included); false for checkboxes,
+ *  radios, sliders, buttons and file pickers. */
+function typeField(t: HTMLElement): boolean {
+  if (t.tagName !== 'INPUT') return false;
+  const type = (t as HTMLInputElement).type;
+  return !['checkbox', 'radio', 'range', 'button', 'submit', 'reset', 'file', 'color'].includes(type);
 }
 
 /** Shows the help overlay (or hides it, or flips it when `show` is not given). */
