@@ -2,8 +2,8 @@
 # Installs what building and testing softstep needs beyond Rust itself, each only when missing:
 # Debian packages (fontconfig headers and a font for the figures' PNG text, chromium for the
 # browser tests), python3-venv when Python cannot make a virtual environment, and the Rust
-# components (rustfmt, clippy). The wasm target, wasm-bindgen-cli and
-# the npm packages are installed by scripts/build-web.sh.
+# components (rustfmt, clippy). The wasm target, wasm-bindgen-cli and the npm packages are
+# installed by scripts/web-tools.sh, the Python venv's packages by scripts/py-env.sh.
 set -euo pipefail
 
 need=()
