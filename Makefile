@@ -23,18 +23,8 @@ print(f\"gona-blow, {r['integrator']:>8} at dt 0.01: \" + (f\"EXPLODES at t = {r
 	done
 
 ## test: install what the tests need, then formatting, lints, every Rust test, the browser tests
-## and the Python package's tests. The browser's and Python's tools (wasm-bindgen-cli, npm and
-## PyPI packages) install in the background while the Rust checks and tests run: on a fresh
-## 2-core machine the Rust build leaves one core idle for minutes at a time.
-test: setup
-	@mkdir -p target; \
-	scripts/web-tools.sh > target/web-tools.log 2>&1 & web=$$!; \
-	scripts/py-env.sh > target/py-env.log 2>&1 & py=$$!; \
-	$(MAKE) --no-print-directory check test-rust; rust=$$?; \
-	wait $$web; tools=$$?; cat target/web-tools.log; [ $$tools = 0 ] || { echo "make test: scripts/web-tools.sh failed" >&2; exit 1; }; \
-	wait $$py; env=$$?; cat target/py-env.log; [ $$env = 0 ] || { echo "make test: scripts/py-env.sh failed" >&2; exit 1; }; \
-	[ $$rust = 0 ] || exit $$rust; \
-	$(MAKE) --no-print-directory test-web test-python
+## and the Python package's tests
+test: setup check test-rust test-web test-python
 
 setup:
 	scripts/setup.sh

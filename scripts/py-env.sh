@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Makes the virtual environment target/py-venv (PY_VENV) when missing and installs maturin and
 # the Python tests' requirements from PyPI into it (again whenever python/requirements-test.txt
-# changes). Called by scripts/build-python.sh, and by `make test` in the background while the
-# Rust checks run.
+# changes). Called by scripts/build-python.sh.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
