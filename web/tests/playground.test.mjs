@@ -413,6 +413,15 @@ test('compare side by side: one viewport per method, one camera for all, each la
   });
   assert.ok(layout.plots.height > 20 && layout.plots.width > 200, `the plots are shown: ${JSON.stringify(layout.plots)}`);
   for (const c of layout.cells) assert.ok(layout.plots.top >= c.y + c.h, `the plots below viewport ${JSON.stringify(c)}: ${JSON.stringify(layout.plots)}`);
+  // With the forces shown, the strongest spring's line sits above the plots, not over them.
+  await page.check('#show-forces');
+  await page.waitForFunction(() => document.getElementById('forces-text').textContent.length > 0 && !document.getElementById('forces-text').hidden);
+  const lines = await page.evaluate(() => ({
+    text: document.getElementById('forces-text').getBoundingClientRect().bottom,
+    plots: document.getElementById('plots').getBoundingClientRect().top,
+  }));
+  assert.ok(lines.text <= lines.plots, `the forces line above the plots: ${JSON.stringify(lines)}`);
+  await page.uncheck('#show-forces');
   for (const [k, c] of two.entries()) {
     const px = await canvasPixels(page, c);
     assert.ok(px.bright > 20, `viewport ${k} draws its body (${px.bright} bright px)`);

@@ -289,10 +289,14 @@ export class Panels {
     document.body.classList.toggle('compare-grid', grid);
     if (!grid) {
       if (box.childElementCount) box.replaceChildren();
+      $('forces-text').style.bottom = '';
       return;
     }
     const plots = $('plots');
-    app.view.setBelow(plots.offsetParent ? plots.offsetHeight + 12 : 0);
+    const below = plots.offsetParent ? plots.offsetHeight + 12 : 0;
+    app.view.setBelow(below);
+    // The strongest spring's line sits above the strip too.
+    $('forces-text').style.bottom = `${below + 20}px`;
     const cells = app.view.cells();
     if (box.childElementCount !== cells.length) {
       box.replaceChildren(
