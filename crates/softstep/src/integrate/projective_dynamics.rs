@@ -85,8 +85,6 @@ struct Factor {
     h: f64,
     /// The inverse masses it was built from, 1/kg.
     inv_mass: Vec<f64>,
-    /// Each spring's ends, ks and kd.
-    springs: Vec<(u32, u32, f64, f64)>,
     /// Particle → its row of the factor, in the fill-reducing order ([`PINNED`] for pinned
     /// particles), so the right-hand sides are written where the triangular solves read them.
     index: Vec<usize>,
@@ -96,7 +94,8 @@ struct Factor {
     lower: Lower,
     /// Right-hand sides, then solutions: one row of (x, y, z) per row of the factor.
     rhs: Vec<Row>,
-    /// The springs the local step projects (those with a free end), in the model's order.
+    /// Every spring as the local step reads it, in the model's order (with the matrix's key:
+    /// ends, ks and kd).
     local: Vec<LocalSpring>,
 }
 
@@ -113,6 +112,8 @@ struct LocalSpring {
     rest: f64,
     /// ks, N/m.
     ks: f64,
+    /// kd, N·s/m (the matrix's key).
+    kd: f64,
     /// kd/h, N/m.
     kdh: f64,
     /// ks + kd/h, N/m: the spring's weight in the matrix.
@@ -335,28 +336,19 @@ impl std::fmt::Debug for Factor {
 }
 
 impl Factor {
-    /// True when the factorisation was made for these springs, masses and step; then the local
-    /// step's rest lengths are made the model's (the matrix does not depend on them).
+    /// True when the factorisation was made for these springs, masses and step; the local
+    /// step's rest lengths are made the model's on the way (the matrix does not depend on them).
     fn fits(&mut self, sys: &dyn DistanceConstraints, h: f64) -> bool {
-        let same = self.h == h
-            && self.inv_mass == sys.inverse_masses()
-            && self.springs.len() == sys.springs().len()
-            && self
-                .springs
-                .iter()
-                .zip(sys.springs())
-                .all(|(&(a, b, ks, kd), s)| a == s.a && b == s.b && ks == s.stiffness && kd == s.damping);
-        if same {
-            let index = &self.index;
-            let free = sys
-                .springs()
-                .into_iter()
-                .filter(|s| index[s.a as usize] != PINNED || index[s.b as usize] != PINNED);
-            for (l, s) in self.local.iter_mut().zip(free) {
-                l.rest = s.rest_length;
-            }
+        if self.h != h || self.inv_mass != sys.inverse_masses() || self.local.len() != sys.springs().len() {
+            return false;
         }
-        same
+        for (l, s) in self.local.iter_mut().zip(sys.springs()) {
+            if (l.a, l.b, l.ks, l.kd) != (s.a, s.b, s.stiffness, s.damping) {
+                return false;
+            }
+            l.rest = s.rest_length;
+        }
+        true
     }
 
     /// Assembles `M/h² + Σ (ks + kd/h) Aᵢ Aᵢᵀ` on the free particles and factorises it. `None`
@@ -424,7 +416,6 @@ impl Factor {
                 *row = inv[*row];
             }
         }
-        let springs = sys.springs().iter().map(|s| (s.a, s.b, s.stiffness, s.damping)).collect();
         let mass = w.iter().map(|&wi| if wi > 0.0 { 1.0 / wi } else { 0.0 }).collect();
         let row = |p: u32| match index[p as usize] {
             PINNED => PINNED_ROW,
@@ -432,10 +423,11 @@ impl Factor {
         };
         // kd/h as the step computed it, with 1/h.
         let inv_h = 1.0 / h;
+        // A spring pinned at both ends adds nothing (add_push skips pinned rows), but it stays in
+        // the list, which is then the model's springs one for one: the matrix's key.
         let local = sys
             .springs()
             .iter()
-            .filter(|s| index[s.a as usize] != PINNED || index[s.b as usize] != PINNED)
             .map(|s| {
                 let kdh = s.damping * inv_h;
                 let (ra, rb) = (row(s.a), row(s.b));
@@ -446,21 +438,13 @@ impl Factor {
                     rb,
                     rest: s.rest_length,
                     ks: s.stiffness,
+                    kd: s.damping,
                     kdh,
                     c: s.stiffness + kdh,
                 }
             })
             .collect();
-        Some(Factor {
-            h,
-            inv_mass: w.to_vec(),
-            springs,
-            index,
-            mass,
-            lower,
-            rhs: vec![[0.0; 4]; rows],
-            local,
-        })
+        Some(Factor { h, inv_mass: w.to_vec(), index, mass, lower, rhs: vec![[0.0; 4]; rows], local })
     }
 
     /// Solves the global system for the right-hand sides in `rhs`, in place (already in the
@@ -701,6 +685,15 @@ mod tests {
     use super::*;
     use crate::forces::{ExternalForces, ParticleSystem};
 
+    /// A preset's world and its factorisation at h = 1/60 s.
+    fn factor_of(name: &str) -> (crate::World, Factor) {
+        let world = crate::presets::preset(name).expect("preset").world(name).expect("valid");
+        let external = ExternalForces::default();
+        let factor =
+            Factor::new(&ParticleSystem::new(world.model(), &external), 1.0 / 60.0).expect("factorises");
+        (world, factor)
+    }
+
     /// The column-by-column solves the supernodes regroup (the reference).
     fn column_solve(lower: &Lower, x: &mut [Row]) {
         let n = lower.inv_diag.len();
@@ -745,10 +738,7 @@ mod tests {
     #[test]
     fn supernodal_solves_give_the_column_solves_bits() {
         for name in ["cloth-16", "cloth-64", "jello-5"] {
-            let world = crate::presets::preset(name).expect("preset").world(name).expect("valid");
-            let external = ExternalForces::default();
-            let sys = ParticleSystem::new(world.model(), &external);
-            let factor = Factor::new(&sys, 1.0 / 60.0).expect("factorises");
+            let (_, factor) = factor_of(name);
             let mut lower = factor.lower;
             let widest = lower.sums.len();
             assert!(widest > 8, "{name}: supernodes of at most {widest} columns");
@@ -778,7 +768,7 @@ mod tests {
                     }
                 }
             }
-            for &(a, b, ks, kd) in &factor.springs {
+            for &LocalSpring { a, b, ks, kd, .. } in &factor.local {
                 let c = ks + kd / h;
                 let (ra, rb) = (factor.index[a as usize], factor.index[b as usize]);
                 let at = |r: usize| if r == PINNED { [0.0; 4] } else { fast[r] };
@@ -809,10 +799,7 @@ mod tests {
     #[test]
     fn the_local_step_in_lanes_gives_the_one_spring_at_a_time_bits() {
         for name in ["cloth-16", "cloth-64", "jello-5"] {
-            let world = crate::presets::preset(name).expect("preset").world(name).expect("valid");
-            let external = ExternalForces::default();
-            let sys = ParticleSystem::new(world.model(), &external);
-            let factor = Factor::new(&sys, 1.0 / 60.0).expect("factorises");
+            let (world, factor) = factor_of(name);
             // The scene's positions moved by an integer hash (and the step's start a little
             // less), with one spring's ends made to coincide.
             let x0: Vec<f64> = world.state().x().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
