@@ -5,7 +5,8 @@
 //! and its one constant matrix is factorised once and again only when what it depends on — the
 //! springs, the masses, the pins, the step — changes (counted in the run's `factorizations`);
 //! only a refactorisation allocates. It meets the walls inside its step, so bounces on the
-//! floor change neither the step nor the matrix.
+//! floor change neither the step nor the matrix. Its results do not depend on the number of
+//! worker threads.
 
 mod common;
 
@@ -182,5 +183,26 @@ fn the_iteration_count_is_checked() {
         let c = StepControl { projective_iterations: iterations, ..*w.step_control() };
         let e = w.set_step_control(c).unwrap_err();
         assert_eq!(e.field, "projective_iterations", "{e}");
+    }
+}
+
+/// The local step's two halves are cut into ranges by the springs and the rows alone, and the
+/// solves' two subtrees make every row's operations in the serial order: the workers change
+/// nothing but the time. cloth-32 falls onto its pins' line and jello-5 bounces on the floor.
+#[cfg(feature = "parallel")]
+#[test]
+fn every_number_of_workers_gives_the_same_bits() {
+    for (name, steps) in [("cloth-32", 60), ("jello-5", 120)] {
+        let scene = common::scene(name);
+        let bits = |threads: usize| {
+            let mut w = projective(&scene, 10);
+            w.set_threads(threads).unwrap();
+            w.run_steps(steps, 1.0 / 60.0, go_on).unwrap();
+            w.state().hash_bits()
+        };
+        let one = bits(1);
+        for threads in [2, 3] {
+            assert_eq!(bits(threads), one, "{name}: {threads} workers give other bits than one");
+        }
     }
 }
