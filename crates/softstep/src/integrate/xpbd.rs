@@ -108,6 +108,20 @@ struct Row {
     active: bool,
 }
 
+impl Row {
+    /// A material's row at substeps of `hs` (s).
+    fn of(m: &crate::model::Material, hs: f64) -> Row {
+        let gamma = m.damping / (m.stiffness * hs);
+        Row {
+            rest_length: m.rest_length,
+            alpha: 1.0 / (m.stiffness * hs * hs),
+            gamma,
+            one_gamma: 1.0 + gamma,
+            active: m.stiffness > 0.0,
+        }
+    }
+}
+
 impl Integrator for Xpbd {
     built_in!(Method::Xpbd);
 
@@ -117,16 +131,7 @@ impl Integrator for Xpbd {
         let hs = h / control.substeps.max(1) as f64;
         // The same expressions the paper's sweep evaluates per spring, once per row.
         self.rows.clear();
-        self.rows.extend(sys.springs().materials().iter().map(|m| {
-            let gamma = m.damping / (m.stiffness * hs);
-            Row {
-                rest_length: m.rest_length,
-                alpha: 1.0 / (m.stiffness * hs * hs),
-                gamma,
-                one_gamma: 1.0 + gamma,
-                active: m.stiffness > 0.0,
-            }
-        }));
+        self.rows.extend(sys.springs().materials().iter().map(|m| Row::of(m, hs)));
         let solver = control.constraint_solver;
         if solver != ConstraintSolver::GaussSeidel && sys.spring_colours().is_none() {
             self.colours.rebuild(sys.springs(), sys.inverse_masses().len());
@@ -356,7 +361,158 @@ unsafe fn project_range_avx<const JACOBI: bool>(
     prev: &[[f64; 3]],
     shared: Shared,
 ) {
-    project_range_lanes::<JACOBI>(springs, rows, w, prev, shared)
+    // Eight springs of one colour at a time: they share no particle, so both quads are computed
+    // before either is applied (their long square roots and divisions overlap).
+    let mut eights = springs.chunks_exact(8);
+    let mut done = 0;
+    for eight in &mut eights {
+        let (a, b) = (shared.from(done), shared.from(done + 4));
+        let first = quad_avx::<JACOBI>(&eight[..4], rows, w, prev, a);
+        let second = quad_avx::<JACOBI>(&eight[4..], rows, w, prev, b);
+        first.apply(a);
+        second.apply(b);
+        done += 8;
+    }
+    let rest = eights.remainder();
+    if rest.len() >= 4 {
+        quad_avx::<JACOBI>(&rest[..4], rows, w, prev, shared.from(done)).apply(shared.from(done));
+        done += 4;
+    }
+    project_colour::<JACOBI>(&springs[done..], rows, w, prev, shared.from(done));
+}
+
+/// [`project_four`]'s arithmetic in AVX registers, written out: the same IEEE operations in the
+/// same order (so the same bits), which the compiler did not vectorise from the lanes' arrays.
+/// Returns the projections for [`Quad::apply`], so two quads' square roots and divisions can
+/// overlap before either writes.
+///
+/// # Safety
+/// As [`project_colour`]; the CPU supports AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn quad_avx<const JACOBI: bool>(
+    s: &[ColouredSpring],
+    rows: &[Row],
+    (inv_mass, split): (&[f64], &[f64]),
+    prev: &[[f64; 3]],
+    shared: Shared,
+) -> Quad {
+    use std::arch::x86_64::*;
+    let x = shared.x;
+    let m = [0, 1, 2, 3].map(|l| rows[s[l].material as usize]);
+    let (ia, ib) = ([0, 1, 2, 3].map(|l| s[l].a as usize), [0, 1, 2, 3].map(|l| s[l].b as usize));
+    // The lanes loaded straight into registers (through arrays, each vector would wait for
+    // four scalar stores to reach memory).
+    macro_rules! lanes {
+        ($q:expr, $i:expr) => {
+            _mm256_set_pd($q($i[3]), $q($i[2]), $q($i[1]), $q($i[0]))
+        };
+    }
+    macro_rules! field {
+        ($f:ident) => {
+            _mm256_set_pd(m[3].$f, m[2].$f, m[1].$f, m[0].$f)
+        };
+    }
+    let (wa, wb) = (
+        [0, 1, 2, 3].map(|l| *inv_mass.get_unchecked(ia[l])),
+        [0, 1, 2, 3].map(|l| *inv_mass.get_unchecked(ib[l])),
+    );
+    let mass = if JACOBI {
+        _mm256_add_pd(
+            lanes!(|i: usize| *split.get_unchecked(i), ia),
+            lanes!(|i: usize| *split.get_unchecked(i), ib),
+        )
+    } else {
+        _mm256_add_pd(_mm256_loadu_pd(wa.as_ptr()), _mm256_loadu_pd(wb.as_ptr()))
+    };
+    let lambda = _mm256_loadu_pd(shared.lambda.cast_const());
+    let (mut d, mut mv) = ([_mm256_setzero_pd(); 3], [_mm256_setzero_pd(); 3]);
+    for k in 0..3 {
+        let (qa, qb) = (lanes!(|i: usize| (*x.add(i))[k], ia), lanes!(|i: usize| (*x.add(i))[k], ib));
+        let (ra, rb) = (
+            lanes!(|i: usize| prev.get_unchecked(i)[k], ia),
+            lanes!(|i: usize| prev.get_unchecked(i)[k], ib),
+        );
+        d[k] = _mm256_sub_pd(qa, qb);
+        mv[k] = _mm256_sub_pd(_mm256_sub_pd(qa, ra), _mm256_sub_pd(qb, rb));
+    }
+    let len2 = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])),
+        _mm256_mul_pd(d[2], d[2]),
+    );
+    let len = _mm256_sqrt_pd(len2);
+    let inv = _mm256_div_pd(_mm256_set1_pd(1.0), len);
+    let mut n = [[0.0; 4]; 3];
+    let mut nv = [_mm256_setzero_pd(); 3];
+    for k in 0..3 {
+        nv[k] = _mm256_mul_pd(d[k], inv);
+        _mm256_storeu_pd(n[k].as_mut_ptr(), nv[k]);
+    }
+    let dot = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(nv[0], mv[0]), _mm256_mul_pd(nv[1], mv[1])),
+        _mm256_mul_pd(nv[2], mv[2]),
+    );
+    let c = _mm256_sub_pd(len, field!(rest_length));
+    // −c: the sign flipped, as the scalar negation does.
+    let minus_c = _mm256_xor_pd(c, _mm256_set1_pd(-0.0));
+    let alpha = field!(alpha);
+    let num = _mm256_sub_pd(
+        _mm256_sub_pd(minus_c, _mm256_mul_pd(alpha, lambda)),
+        _mm256_mul_pd(field!(gamma), dot),
+    );
+    let den = _mm256_add_pd(_mm256_mul_pd(field!(one_gamma), mass), alpha);
+    let mut q = Quad {
+        n,
+        ia,
+        ib,
+        wa,
+        wb,
+        dl: [0.0; 4],
+        len: [0.0; 4],
+        lambda: [0.0; 4],
+        active: m.map(|m| m.active),
+    };
+    _mm256_storeu_pd(q.dl.as_mut_ptr(), _mm256_div_pd(num, den));
+    _mm256_storeu_pd(q.len.as_mut_ptr(), len);
+    _mm256_storeu_pd(q.lambda.as_mut_ptr(), lambda);
+    q
+}
+
+/// Four springs' projections, computed ([`project_four`], [`quad_avx`]) and not yet applied.
+struct Quad {
+    n: [[f64; 4]; 3],
+    ia: [usize; 4],
+    ib: [usize; 4],
+    wa: [f64; 4],
+    wb: [f64; 4],
+    dl: [f64; 4],
+    len: [f64; 4],
+    lambda: [f64; 4],
+    active: [bool; 4],
+}
+
+impl Quad {
+    /// The corrections `± w Δλ n` and the multipliers `λ + Δλ`, where a spring takes part.
+    ///
+    /// # Safety
+    /// As [`project_colour`], `shared.lambda` at the quad's first multiplier.
+    #[inline(always)]
+    unsafe fn apply(&self, shared: Shared) {
+        let Quad { n, ia, ib, wa, wb, dl, len, lambda, active } = self;
+        for l in 0..4 {
+            if !(active[l] && wa[l] + wb[l] > 0.0 && len[l] >= 1e-12) {
+                continue;
+            }
+            *shared.lambda.add(l) = lambda[l] + dl[l];
+            let (ta, tb) = (wa[l] * dl[l], wb[l] * dl[l]);
+            let (oa, ob) = (&mut *shared.out.add(ia[l]), &mut *shared.out.add(ib[l]));
+            for k in 0..3 {
+                oa[k] += ta * n[k][l];
+                ob[k] -= tb * n[k][l];
+            }
+        }
+    }
 }
 
 /// # Safety
@@ -432,18 +588,11 @@ unsafe fn project_four<const JACOBI: bool>(
         let c = len[l] - m[l].rest_length;
         dl[l] = (-c - m[l].alpha * lambda[l] - m[l].gamma * dot[l]) / (m[l].one_gamma * mass[l] + m[l].alpha);
     }
+    let mut active = [false; 4];
     for l in 0..4 {
-        if !(m[l].active && wa[l] + wb[l] > 0.0 && len[l] >= 1e-12) {
-            continue;
-        }
-        *shared.lambda.add(l) = lambda[l] + dl[l];
-        let (ta, tb) = (wa[l] * dl[l], wb[l] * dl[l]);
-        let (oa, ob) = (&mut *shared.out.add(ia[l]), &mut *shared.out.add(ib[l]));
-        for k in 0..3 {
-            oa[k] += ta * n[k][l];
-            ob[k] -= tb * n[k][l];
-        }
+        active[l] = m[l].active;
     }
+    Quad { n, ia, ib, wa, wb, dl, len, lambda, active }.apply(shared)
 }
 
 /// Projects `springs`, none of which shares a particle with another (one colour's, or a range
@@ -489,6 +638,68 @@ unsafe fn project_colour<const JACOBI: bool>(
         for k in 0..3 {
             oa[k] += da[k];
             ob[k] -= db[k];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The coloured sweeps' lanes (and their AVX copy, two quads at a time) make each spring's
+    //! projection with the operations of one spring at a time, in the same order: the same bits,
+    //! coincident ends and pinned springs included.
+    use super::*;
+
+    #[test]
+    fn the_lanes_give_the_one_spring_at_a_time_bits() {
+        let world = crate::presets::preset("jello-5").expect("preset").world("jello-5").expect("valid");
+        let model = world.model();
+        let colours = model.spring_colours();
+        let rows: Vec<Row> = model.springs().materials().iter().map(|m| Row::of(m, 0.01 / 20.0)).collect();
+        let points = model.inv_mass().len();
+        // A particle pinned (its springs project nothing when both ends are pinned), positions
+        // moved by an integer hash, one spring's ends made to coincide.
+        let mut inv_mass = model.inv_mass().to_vec();
+        inv_mass[0] = 0.0;
+        let jiggle = |i: usize, k: u64| ((i as u64 * 2_654_435_761 + k) % 10_007) as f64 * 1e-5;
+        let prev: Vec<[f64; 3]> =
+            world.state().x().iter().enumerate().map(|(i, p)| [p.x, p.y + jiggle(i, 1), p.z]).collect();
+        let mut x0: Vec<[f64; 3]> =
+            prev.iter().enumerate().map(|(i, p)| [p[0] + jiggle(i, 2), p[1], p[2] - jiggle(i, 3)]).collect();
+        let first = colours.colour(0)[5];
+        x0[first.b as usize] = x0[first.a as usize];
+        let split: Vec<f64> =
+            inv_mass.iter().zip(colours.degree()).map(|(&w, &n)| n as f64 * w / 1.5).collect();
+        let lambda0: Vec<f64> = (0..model.springs().len()).map(|i| -jiggle(i, 4) * 1e-3).collect();
+        for jacobi in [false, true] {
+            let run = |lanes: bool| {
+                let (mut x, mut sums, mut lambda) = (x0.clone(), vec![[0.0; 3]; points], lambda0.clone());
+                let out: *mut [f64; 3] = if jacobi { sums.as_mut_ptr() } else { x.as_mut_ptr() };
+                let shared = Shared { x: x.as_ptr(), out, lambda: lambda.as_mut_ptr() };
+                let w = (&inv_mass[..], &split[..]);
+                let mut start = 0;
+                for c in 0..colours.colours() {
+                    let springs = colours.colour(c);
+                    // SAFETY: every end is a particle of the model; one multiplier per spring.
+                    unsafe {
+                        let shared = shared.from(start);
+                        match (lanes, jacobi) {
+                            (true, false) => project_range::<false>(springs, &rows, w, &prev, shared),
+                            (true, true) => project_range::<true>(springs, &rows, w, &prev, shared),
+                            (false, false) => project_colour::<false>(springs, &rows, w, &prev, shared),
+                            (false, true) => project_colour::<true>(springs, &rows, w, &prev, shared),
+                        }
+                    }
+                    start += springs.len();
+                }
+                (x, sums, lambda)
+            };
+            let (lanes, one) = (run(true), run(false));
+            let bits = |v: &[[f64; 3]]| v.iter().flatten().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&lanes.0), bits(&one.0), "jacobi {jacobi}: positions");
+            assert_eq!(bits(&lanes.1), bits(&one.1), "jacobi {jacobi}: sums");
+            assert!(lanes.2.iter().zip(&one.2).all(|(a, b)| a.to_bits() == b.to_bits()), "jacobi {jacobi}");
+            // And the sweep did something.
+            assert!(lanes.2 != lambda0, "jacobi {jacobi}: no multiplier moved");
         }
     }
 }
