@@ -309,7 +309,7 @@ pub(crate) const BLOCK_SPRINGS: usize = 8192;
 /// The most blocks a model is cut into: larger models get larger blocks.
 pub(crate) const MAX_BLOCKS: usize = 64;
 /// The most colours ([`SpringBlocks`]): springs in an order that needs more stay one block.
-const MAX_COLOURS: usize = 8;
+pub(crate) const MAX_COLOURS: usize = 8;
 
 /// The springs cut into consecutive blocks, the unit of work of the spring pass, and the blocks
 /// sorted into colours: blocks of one colour touch disjoint particles (`lo..=hi`), so the

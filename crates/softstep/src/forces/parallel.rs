@@ -1,20 +1,22 @@
 //! The spring pass in blocks ([`crate::model::SpringBlocks`]), on the calling thread or split
 //! over a thread pool (feature `parallel`), with the same bits for every number of threads.
 //!
-//! A pass clears the forces, then runs the blocks colour by colour: a colour's blocks touch
-//! disjoint particles, so each sums its springs' forces straight into the forces; they are taken
-//! one at a time from a shared counter by whichever thread is free, the calling thread
-//! included, so a helper that the operating system has not yet scheduled costs nothing but the
-//! blocks it does not take. Then the particles, cut into fixed chunks and taken the same way,
-//! add the drag (and, without applied forces, become accelerations). Which thread computes a
-//! block or a chunk never changes what is added to what, or in which order.
+//! A pass is one fork–join in phases: the forces cleared by chunks of particles, then the blocks
+//! colour by colour (a colour's blocks touch disjoint particles, so each sums its springs' forces
+//! straight into the forces), then the particles, cut into the same fixed chunks, add the drag
+//! (and, without applied forces, become accelerations). Each phase's items are taken one at a
+//! time from a shared counter by whichever worker is free, the calling thread included, and a
+//! worker goes on to the next phase once every item of this one is done: a helper that the
+//! operating system has not yet scheduled costs nothing but the items it does not take, and
+//! the pool is entered once per pass instead of once per phase. Which thread computes a block
+//! or a chunk never changes what is added to what, or in which order.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::DVec3;
 
 use super::{serial_spring_forces, ForceTotals, SpringInput};
-use crate::model::{Model, SpringBlock, MAX_BLOCKS};
+use crate::model::{Model, SpringBlock, MAX_BLOCKS, MAX_COLOURS};
 
 /// Particles per chunk of the second phase.
 const CHUNK_PARTICLES: usize = 4096;
@@ -93,41 +95,52 @@ impl ParallelForces {
         let drag = model.env().drag;
         let finish = accelerations.then(|| (model.inv_mass(), model.env().gravity));
         let n = a.len();
-        a.fill(DVec3::ZERO);
         let shared = Shared { a: a.as_mut_ptr(), sums: self.sums.as_mut_ptr() };
-        // SAFETY (every phase): each block index and each chunk index is taken by exactly one
-        // thread (the counters); the blocks of one colour touch disjoint particles of `a`
-        // (`SpringBlocks::of`) and block k writes its own `sums[k]`; a colour starts after the
-        // one before is done (`run` returns when all are), and the chunks after the last.
-        for c in 0..sb.colours.len() - 1 {
-            let these = &sb.by_colour[sb.colours[c]..sb.colours[c + 1]];
-            let next = AtomicUsize::new(0);
-            let phase = || {
-                while let Some(&k) = these.get(next.fetch_add(1, Ordering::Relaxed)) {
-                    unsafe { shared.block::<MEASURE>(k, &blocks[k], springs, x, v) };
-                }
-            };
-            if these.len() == 1 {
-                phase();
-            } else {
-                self.run(&phase);
-            }
-        }
-        let next_chunk = AtomicUsize::new(0);
         let chunks = n.div_ceil(CHUNK_PARTICLES);
-        let chunks_phase = || loop {
-            let c = next_chunk.fetch_add(1, Ordering::Relaxed);
-            if c >= chunks {
-                break;
-            }
-            let range = c * CHUNK_PARTICLES..((c + 1) * CHUNK_PARTICLES).min(n);
-            unsafe { shared.finish(range, v, drag, finish) };
+        let chunk = |c: usize| c * CHUNK_PARTICLES..((c + 1) * CHUNK_PARTICLES).min(n);
+        let colours = sb.colours.len() - 1;
+        // The pass's phases: the forces cleared by chunks, then the colours' blocks, then the
+        // chunks' drag and accelerations.
+        let phase_len = |p: usize| match p {
+            0 => chunks,
+            p if p <= colours => sb.colours[p] - sb.colours[p - 1],
+            _ => chunks,
         };
-        if chunks <= 1 {
-            chunks_phase();
-        } else {
-            self.run(&chunks_phase);
-        }
+        let phases = colours + 2;
+        let claimed: [AtomicUsize; MAX_COLOURS + 2] = std::array::from_fn(|_| AtomicUsize::new(0));
+        let done: [AtomicUsize; MAX_COLOURS + 2] = std::array::from_fn(|_| AtomicUsize::new(0));
+        // One fork–join for the whole pass: each worker takes the items of a phase from its
+        // counter, then waits until every item of the phase is done (not until every worker
+        // has arrived: a helper the operating system has not yet scheduled joins at whichever
+        // phase is under way, or finds them all done).
+        // SAFETY (every item): each block index and each chunk index is taken by exactly one
+        // thread (the counters); the blocks of one colour touch disjoint particles of `a`
+        // (`SpringBlocks::of`) and block k writes its own `sums[k]`; a phase starts after every
+        // item of the one before is done (the `done` counters, with release and acquire).
+        let pass = || {
+            for p in 0..phases {
+                let total = phase_len(p);
+                loop {
+                    let i = claimed[p].fetch_add(1, Ordering::Relaxed);
+                    if i >= total {
+                        break;
+                    }
+                    match p {
+                        0 => unsafe { shared.clear(chunk(i)) },
+                        p if p <= colours => {
+                            let k = sb.by_colour[sb.colours[p - 1] + i];
+                            unsafe { shared.block::<MEASURE>(k, &blocks[k], springs, x, v) }
+                        }
+                        _ => unsafe { shared.finish(chunk(i), v, drag, finish) },
+                    }
+                    done[p].fetch_add(1, Ordering::Release);
+                }
+                while done[p].load(Ordering::Acquire) < total {
+                    std::hint::spin_loop();
+                }
+            }
+        };
+        self.run(&pass);
         if MEASURE {
             for t in &self.sums[..blocks.len()] {
                 totals.spring_energy += t.spring_energy;
@@ -221,6 +234,14 @@ impl Shared {
         // SAFETY: every spring of the block has its ends in `lo..=hi` (`SpringBlocks::of`),
         // which only this thread writes now.
         serial_spring_forces::<MEASURE>(input, self.a, sum);
+    }
+
+    /// Particles `range` of `a` set to 0.
+    ///
+    /// # Safety
+    /// Only this thread touches `range` of `a`.
+    unsafe fn clear(self, range: std::ops::Range<usize>) {
+        std::slice::from_raw_parts_mut(self.a.add(range.start), range.len()).fill(DVec3::ZERO);
     }
 
     /// Particles `range` of `a`: the drag, `a = −drag·v + Σ springs`, and with `finish`
