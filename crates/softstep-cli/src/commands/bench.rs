@@ -26,7 +26,8 @@ pub struct Args {
     /// Most steps a benchmark may take: more `--steps` are refused before it starts (exit 2).
     #[arg(long, value_name = "N", default_value_t = softstep::budget::MAX_STEPS, value_parser = crate::error::count)]
     pub max_steps: u64,
-    /// Worker threads for the force evaluation (the calling thread and N − 1 helpers; every N
+    /// Worker threads for the force evaluation, xpbd's coloured and Jacobi sweeps and
+    /// projective dynamics' local step and solves (the calling thread and N − 1 helpers; every N
     /// gives the same bits).
     #[arg(long, default_value = "1")]
     pub threads: usize,
