@@ -77,21 +77,27 @@ pub(crate) fn axpy_into(out: &mut [f64], y: &[f64], c: f64, k: &[f64]) {
     }
 }
 
-/// A vector that the workers of [`SecondOrder::for_chunks`] write, each only its own chunk.
+/// A vector that the workers of [`SecondOrder::for_chunks`] (or
+/// [`crate::ode::DistanceConstraints::for_spring_chunks`]) write, each only its own chunk.
 #[derive(Clone, Copy)]
-pub(crate) struct Chunked<'a> {
-    ptr: *mut f64,
+pub(crate) struct Chunked<'a, T = f64> {
+    ptr: *mut T,
     len: usize,
-    _vector: std::marker::PhantomData<&'a mut [f64]>,
+    _vector: std::marker::PhantomData<&'a mut [T]>,
 }
 
 // SAFETY: workers write disjoint chunks (`Chunked::chunk`'s contract).
-unsafe impl Send for Chunked<'_> {}
-unsafe impl Sync for Chunked<'_> {}
+unsafe impl<T: Send> Send for Chunked<'_, T> {}
+unsafe impl<T: Send + Sync> Sync for Chunked<'_, T> {}
 
-impl<'a> Chunked<'a> {
-    pub(crate) fn new(v: &'a mut [f64]) -> Self {
+impl<'a, T> Chunked<'a, T> {
+    pub(crate) fn new(v: &'a mut [T]) -> Self {
         Chunked { ptr: v.as_mut_ptr(), len: v.len(), _vector: std::marker::PhantomData }
+    }
+
+    /// The vector's length.
+    pub(crate) fn len(&self) -> usize {
+        self.len
     }
 
     /// Elements `r` of the vector.
@@ -99,9 +105,18 @@ impl<'a> Chunked<'a> {
     /// # Safety
     /// No other thread touches `r` while the slice lives (`for_chunks` gives each range once).
     #[allow(clippy::mut_from_ref)]
-    pub(crate) unsafe fn chunk(&self, r: std::ops::Range<usize>) -> &mut [f64] {
+    pub(crate) unsafe fn chunk(&self, r: std::ops::Range<usize>) -> &mut [T] {
         assert!(r.start <= r.end && r.end <= self.len, "chunk out of range");
         std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.len())
+    }
+
+    /// Elements `r` of the vector, to read.
+    ///
+    /// # Safety
+    /// Nobody writes `r` while the slice lives.
+    pub(crate) unsafe fn shared(&self, r: std::ops::Range<usize>) -> &[T] {
+        assert!(r.start <= r.end && r.end <= self.len, "chunk out of range");
+        std::slice::from_raw_parts(self.ptr.add(r.start), r.len())
     }
 }
 

@@ -71,7 +71,8 @@ use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Par, Side};
 
 use super::{
-    DistanceConstraints, Integrator, Method, Ode, Start, StepError, StepReport, StepResult, Workspace,
+    Chunked, DistanceConstraints, Integrator, Method, Ode, Start, StepError, StepReport, StepResult,
+    Workspace,
 };
 use crate::forces::COINCIDENT_LEN2;
 
@@ -355,38 +356,41 @@ impl Lower {
         let n = self.inv_diag.len();
         assert_eq!(x.len(), n);
         let supernodes = self.first.len() - 1;
-        let [sums0, sums1] = &mut self.sums;
-        let sums = [SharedRows::new(sums0), SharedRows::new(sums1)];
+        // The scratch taken out (no allocation), so the tasks can share the rest of `self`.
+        let mut scratch = std::mem::take(&mut self.sums);
+        let [sums0, sums1] = &mut scratch;
         let this = &*self;
         let Some(split) = &this.split else {
             this.forward(0..supernodes, x, 0, None);
-            // SAFETY: no other reference to the scratch.
-            let sums = unsafe { sums[0].range(0..sums[0].1) };
-            return this.backward(Backward { sn: 0..supernodes, x, o: 0, own: None, far: &[], sums });
+            this.backward(Backward { sn: 0..supernodes, x, o: 0, own: None, far: &[], sums: sums0 });
+            self.sums = scratch;
+            return;
         };
         let Split { s1, s2, m1, m2, mid, .. } = *split;
-        let xs = SharedRows::new(x);
+        let sums = [Chunked::new(sums0), Chunked::new(sums1)];
+        let xs = Chunked::new(x);
         // SAFETY (each task below): the tasks' windows of x are disjoint where written, and
         // only read where both use them; the scratch is one per task.
         two(&|t| {
             let (sn, lo, hi) = if t == 0 { (0..s1, 0, m1) } else { (s1..s2, m1, m2) };
-            this.forward(sn, unsafe { xs.range(lo..hi) }, lo, Some(&split.own));
+            this.forward(sn, unsafe { xs.chunk(lo..hi) }, lo, Some(&split.own));
         });
         two(&|t| {
             let (lo, hi) = if t == 0 { (m2, mid) } else { (mid, n) };
-            let (y, out) = unsafe { (xs.shared(0..m2), xs.range(lo..hi)) };
+            let (y, out) = unsafe { (xs.shared(0..m2), xs.chunk(lo..hi)) };
             this.deferred(0..s2, y, out, lo, hi);
         });
         // The ancestors alone (x through the pointer the tasks used too).
-        let (all, sums0) = unsafe { (xs.range(0..n), sums[0].range(0..sums[0].1)) };
+        let (all, sums0) = unsafe { (xs.chunk(0..n), sums[0].chunk(0..sums[0].len())) };
         this.forward(s2..supernodes, all, 0, None);
         this.backward(Backward { sn: s2..supernodes, x: all, o: 0, own: None, far: &[], sums: sums0 });
         two(&|t| {
             let (sn, lo, hi) = if t == 0 { (0..s1, 0, m1) } else { (s1..s2, m1, m2) };
-            let (own, far) = unsafe { (xs.range(lo..hi), xs.shared(m2..n)) };
-            let sums = unsafe { sums[t].range(0..sums[t].1) };
+            let (own, far) = unsafe { (xs.chunk(lo..hi), xs.shared(m2..n)) };
+            let sums = unsafe { sums[t].chunk(0..sums[t].len()) };
             this.backward(Backward { sn, x: own, o: lo, own: Some(&split.own), far, sums });
         });
+        self.sums = scratch;
     }
 
     /// The forward solve `L y = b` of supernodes `sn` (in order) on the window `x` of the rows
@@ -730,8 +734,8 @@ impl Factor {
         };
         // kd/h as the step computed it, with 1/h.
         let inv_h = 1.0 / h;
-        // A spring pinned at both ends adds nothing (add_push skips pinned rows), but it stays in
-        // the list, which is then the model's springs one for one: the matrix's key.
+        // A spring pinned at both ends adds nothing (no row lists it among its ends), but it
+        // stays in the list, which is then the model's springs one for one: the matrix's key.
         let local: Vec<LocalSpring> = sys
             .springs()
             .iter()
@@ -1008,40 +1012,6 @@ const CHUNK_SPRINGS: usize = 4096;
 /// Rows per range of its second half.
 const CHUNK_ROWS: usize = 1024;
 
-/// Rows the workers of one pass share, as a pointer and a length: each range of the pass is
-/// written by one worker only, and the pass returns when every range is done.
-#[derive(Clone, Copy)]
-struct SharedRows(*mut Row, usize);
-
-// SAFETY: see `SharedRows`: the workers write disjoint ranges, and nobody reads them meanwhile.
-unsafe impl Send for SharedRows {}
-unsafe impl Sync for SharedRows {}
-
-impl SharedRows {
-    fn new(rows: &mut [Row]) -> SharedRows {
-        SharedRows(rows.as_mut_ptr(), rows.len())
-    }
-
-    /// The rows `range`.
-    ///
-    /// # Safety
-    /// No other reference to these rows is used while the slice lives.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn range<'a>(self, range: std::ops::Range<usize>) -> &'a mut [Row] {
-        assert!(range.start <= range.end && range.end <= self.1);
-        std::slice::from_raw_parts_mut(self.0.add(range.start), range.len())
-    }
-
-    /// The rows `range`, to read.
-    ///
-    /// # Safety
-    /// Nobody writes these rows while the slice lives.
-    unsafe fn shared<'a>(self, range: std::ops::Range<usize>) -> &'a [Row] {
-        assert!(range.start <= range.end && range.end <= self.1);
-        std::slice::from_raw_parts(self.0.add(range.start), range.len())
-    }
-}
-
 impl ProjectiveDynamics {
     /// Makes sure the factorisation fits the system and the step `h` (s), factorising anew when
     /// it does not (what every step does first; public for benchmarks, which time it alone).
@@ -1103,18 +1073,19 @@ impl Integrator for ProjectiveDynamics {
             // Both halves on the system's workers: each range's result depends on the range
             // alone, so on no thread count.
             let xs: &[f64] = x;
-            let (local, pushes) = (&factor.local, SharedRows::new(&mut factor.pushes));
+            let (local, pushes) = (&factor.local, Chunked::new(&mut factor.pushes));
             sys.for_spring_chunks(local.len(), CHUNK_SPRINGS, &|range| {
                 // SAFETY: each range is one worker's.
-                let out = unsafe { pushes.range(range.clone()) };
+                let out = unsafe { pushes.chunk(range.clone()) };
                 project_all(&local[range], xs, x0, out);
             });
             let mut rhs = std::mem::take(&mut factor.rhs);
             let gather = Gather { factor, inertia, a, x: xs };
-            let out = SharedRows::new(&mut rhs);
-            sys.for_spring_chunks(rhs.len(), CHUNK_ROWS, &|range| {
+            let rows = rhs.len();
+            let out = Chunked::new(&mut rhs);
+            sys.for_spring_chunks(rows, CHUNK_ROWS, &|range| {
                 // SAFETY: each range is one worker's.
-                gather.rows(range.clone(), unsafe { out.range(range) });
+                gather.rows(range.clone(), unsafe { out.chunk(range) });
             });
             factor.rhs = rhs;
             factor.solve(&|task| sys.for_spring_chunks(2, 1, &|range| range.for_each(task)));
