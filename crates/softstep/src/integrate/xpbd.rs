@@ -361,30 +361,19 @@ unsafe fn project_range_avx<const JACOBI: bool>(
     prev: &[[f64; 3]],
     shared: Shared,
 ) {
-    // Eight springs of one colour at a time: they share no particle, so both quads are computed
-    // before either is applied (their long square roots and divisions overlap).
-    let mut eights = springs.chunks_exact(8);
+    let mut quads = springs.chunks_exact(4);
     let mut done = 0;
-    for eight in &mut eights {
-        let (a, b) = (shared.from(done), shared.from(done + 4));
-        let first = quad_avx::<JACOBI>(&eight[..4], rows, w, prev, a);
-        let second = quad_avx::<JACOBI>(&eight[4..], rows, w, prev, b);
-        first.apply(a);
-        second.apply(b);
-        done += 8;
-    }
-    let rest = eights.remainder();
-    if rest.len() >= 4 {
-        quad_avx::<JACOBI>(&rest[..4], rows, w, prev, shared.from(done)).apply(shared.from(done));
+    for quad in &mut quads {
+        let at = shared.from(done);
+        quad_avx::<JACOBI>(quad.try_into().expect("four"), rows, w, prev, at).apply(at);
         done += 4;
     }
-    project_colour::<JACOBI>(&springs[done..], rows, w, prev, shared.from(done));
+    project_colour::<JACOBI>(quads.remainder(), rows, w, prev, shared.from(done));
 }
 
 /// [`project_four`]'s arithmetic in AVX registers, written out: the same IEEE operations in the
 /// same order (so the same bits), which the compiler did not vectorise from the lanes' arrays.
-/// Returns the projections for [`Quad::apply`], so two quads' square roots and divisions can
-/// overlap before either writes.
+/// Returns the projections for [`Quad::apply`].
 ///
 /// # Safety
 /// As [`project_colour`]; the CPU supports AVX.
@@ -392,7 +381,7 @@ unsafe fn project_range_avx<const JACOBI: bool>(
 #[target_feature(enable = "avx")]
 #[inline]
 unsafe fn quad_avx<const JACOBI: bool>(
-    s: &[ColouredSpring],
+    s: &[ColouredSpring; 4],
     rows: &[Row],
     (inv_mass, split): (&[f64], &[f64]),
     prev: &[[f64; 3]],
@@ -402,8 +391,7 @@ unsafe fn quad_avx<const JACOBI: bool>(
     let x = shared.x;
     let m = [0, 1, 2, 3].map(|l| rows[s[l].material as usize]);
     let (ia, ib) = ([0, 1, 2, 3].map(|l| s[l].a as usize), [0, 1, 2, 3].map(|l| s[l].b as usize));
-    // The lanes loaded straight into registers (through arrays, each vector would wait for
-    // four scalar stores to reach memory).
+    // Each lane's value loaded into its place of a register.
     macro_rules! lanes {
         ($q:expr, $i:expr) => {
             _mm256_set_pd($q($i[3]), $q($i[2]), $q($i[1]), $q($i[0]))
