@@ -140,7 +140,12 @@ impl ParallelForces {
                 }
             }
         };
-        self.run(&pass);
+        // A pass with nothing to share (one block a colour, one chunk) stays on this thread.
+        if (0..phases).any(|p| phase_len(p) > 1) {
+            self.run(&pass);
+        } else {
+            pass();
+        }
         if MEASURE {
             for t in &self.sums[..blocks.len()] {
                 totals.spring_energy += t.spring_energy;
